@@ -1,0 +1,1 @@
+//! Controller gains (Tables I and II of seed 000 as named profiles).

@@ -1,0 +1,1 @@
+//! The control laws of seed 000, one file per equation group.

@@ -1,0 +1,1 @@
+//! tandem-model: robot kinematics and dynamics.

@@ -1,0 +1,1 @@
+//! tandem-relay: impairment models and the delay queue.
