@@ -1,0 +1,271 @@
+//! Validation a consumer applies to every sample before use: finiteness, ranges, counts.
+//! A rejected sample is counted by the caller and never used.
+
+use crate::payload::*;
+
+/// Why a sample was rejected.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Reject {
+    /// `VALID` is not set, or `CORRUPT` is.
+    NotValid,
+    /// A count field exceeds its capacity or disagrees with the expected DOF.
+    BadCount {
+        field: &'static str,
+        value: u32,
+        expected: u32,
+    },
+    /// A value is NaN or infinite.
+    NonFinite { field: &'static str, index: usize },
+    /// A value is outside its allowed range.
+    OutOfRange { field: &'static str, index: usize },
+    /// The sequence number did not advance (duplicate or replay).
+    StaleSequence { last: u64, got: u64 },
+    /// The sender's stamp lies in the receiver's future or went backwards.
+    BadStamp,
+}
+
+impl core::fmt::Display for Reject {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Reject::NotValid => write!(f, "sample not flagged valid (or flagged corrupt)"),
+            Reject::BadCount {
+                field,
+                value,
+                expected,
+            } => {
+                write!(f, "{field} = {value}, expected {expected}")
+            }
+            Reject::NonFinite { field, index } => write!(f, "{field}[{index}] is not finite"),
+            Reject::OutOfRange { field, index } => write!(f, "{field}[{index}] out of range"),
+            Reject::StaleSequence { last, got } => {
+                write!(f, "sequence {got} does not follow {last}")
+            }
+            Reject::BadStamp => write!(f, "sender timestamp jumped or went backwards"),
+        }
+    }
+}
+
+/// Expected DOF and per-joint bounds a consumer checks a sample against.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    pub dof: u32,
+    /// Absolute bound on any position entry (rad or m).
+    pub q_abs_max: f64,
+    /// Absolute bound on any velocity entry.
+    pub qd_abs_max: f64,
+    /// Absolute bound on any force/torque entry.
+    pub effort_abs_max: f64,
+    /// Absolute bound on a task-space position (m).
+    pub x_abs_max: f64,
+}
+
+impl Limits {
+    /// Only finiteness and counts are checked.
+    pub const fn unbounded(dof: u32) -> Self {
+        Self {
+            dof,
+            q_abs_max: f64::INFINITY,
+            qd_abs_max: f64::INFINITY,
+            effort_abs_max: f64::INFINITY,
+            x_abs_max: f64::INFINITY,
+        }
+    }
+    /// Plausibility bounds for a physical device: |q| ≤ 1e3 (platform x/y in m included),
+    /// |q̇| ≤ 1e3, |effort| ≤ 1e4, |x| ≤ 1e3.
+    pub const fn physical(dof: u32) -> Self {
+        Self {
+            dof,
+            q_abs_max: 1e3,
+            qd_abs_max: 1e3,
+            effort_abs_max: 1e4,
+            x_abs_max: 1e3,
+        }
+    }
+}
+
+/// Checks `v[..n]` for finiteness and `|v| ≤ bound`.
+pub fn check_slice(field: &'static str, v: &[f64], bound: f64) -> Result<(), Reject> {
+    for (index, x) in v.iter().enumerate() {
+        if !x.is_finite() {
+            return Err(Reject::NonFinite { field, index });
+        }
+        if x.abs() > bound {
+            return Err(Reject::OutOfRange { field, index });
+        }
+    }
+    Ok(())
+}
+
+fn check_count(
+    field: &'static str,
+    value: u32,
+    expected: u32,
+    cap: usize,
+) -> Result<usize, Reject> {
+    if value as usize > cap || value != expected {
+        return Err(Reject::BadCount {
+            field,
+            value,
+            expected,
+        });
+    }
+    Ok(value as usize)
+}
+
+/// A payload that can be checked against [`Limits`].
+pub trait Validate {
+    fn validate(&self, limits: &Limits) -> Result<(), Reject>;
+}
+
+impl Validate for JointState {
+    fn validate(&self, l: &Limits) -> Result<(), Reject> {
+        if !self.header.is_valid() {
+            return Err(Reject::NotValid);
+        }
+        let n = check_count("count", self.count, l.dof, MAX_JOINTS)?;
+        if self.wrench_count as usize > 6 {
+            return Err(Reject::BadCount {
+                field: "wrench_count",
+                value: self.wrench_count,
+                expected: 6,
+            });
+        }
+        check_slice("q", &self.q[..n], l.q_abs_max)?;
+        check_slice("qd", &self.qd[..n], l.qd_abs_max)?;
+        check_slice(
+            "wrench",
+            &self.wrench[..self.wrench_count as usize],
+            l.effort_abs_max,
+        )
+    }
+}
+
+impl Validate for JointCommand {
+    fn validate(&self, l: &Limits) -> Result<(), Reject> {
+        if !self.header.is_valid() {
+            return Err(Reject::NotValid);
+        }
+        let n = check_count("count", self.count, l.dof, MAX_JOINTS)?;
+        if self.mode > command_mode::MIXED {
+            return Err(Reject::OutOfRange {
+                field: "mode",
+                index: 0,
+            });
+        }
+        if self.mixed_split > self.count {
+            return Err(Reject::OutOfRange {
+                field: "mixed_split",
+                index: 0,
+            });
+        }
+        check_slice("torque", &self.torque[..n], l.effort_abs_max)?;
+        check_slice("velocity", &self.velocity[..n], l.qd_abs_max)
+    }
+}
+
+fn validate_channels(
+    count: u32,
+    ch: &[TaskSignal; MAX_CHANNELS],
+    l: &Limits,
+) -> Result<(), Reject> {
+    if count as usize > MAX_CHANNELS || count != l.dof {
+        return Err(Reject::BadCount {
+            field: "channel_count",
+            value: count,
+            expected: l.dof,
+        });
+    }
+    for c in &ch[..count as usize] {
+        if c.dim as usize > MAX_TASK_DIM {
+            return Err(Reject::BadCount {
+                field: "channels.dim",
+                value: c.dim,
+                expected: MAX_TASK_DIM as u32,
+            });
+        }
+        let d = c.dim as usize;
+        check_slice("channels.x", &c.x[..d], l.x_abs_max)?;
+        check_slice("channels.xd", &c.xd[..d], l.qd_abs_max)?;
+        check_slice("channels.f", &c.f[..d], l.effort_abs_max)?;
+    }
+    Ok(())
+}
+
+impl Validate for OperatorPacket {
+    /// `limits.dof` is the expected channel count.
+    fn validate(&self, l: &Limits) -> Result<(), Reject> {
+        if !self.header.is_valid() {
+            return Err(Reject::NotValid);
+        }
+        validate_channels(self.channel_count, &self.channels, l)
+    }
+}
+
+impl Validate for RobotPacket {
+    /// `limits.dof` is the expected channel count.
+    fn validate(&self, l: &Limits) -> Result<(), Reject> {
+        if !self.header.is_valid() {
+            return Err(Reject::NotValid);
+        }
+        validate_channels(self.channel_count, &self.channels, l)
+    }
+}
+
+/// Tracks one input stream's sequence numbers and stamps: rejects duplicates, replays and stamps
+/// that go backwards; counts gaps (lost samples) without rejecting.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SequenceGuard {
+    last_seq: u64,
+    last_stamp_ns: u64,
+    /// Samples missing between accepted ones (sum of gaps).
+    pub gaps: u64,
+    /// Times the sender was seen to restart its sequence.
+    pub restarts: u64,
+}
+
+impl SequenceGuard {
+    /// Accepts `h` if its sequence advances and its stamp does not go backwards nor lie more than
+    /// `future_tolerance_ns` beyond `now_ns`.
+    pub fn check(
+        &mut self,
+        h: &Header,
+        now_ns: u64,
+        future_tolerance_ns: u64,
+    ) -> Result<(), Reject> {
+        if self.last_seq != 0 && h.seq <= self.last_seq {
+            // A restarted sender counts from 1 again with a newer stamp: accept it as a new
+            // stream. A duplicate or replay carries an old stamp and is rejected.
+            let restarted = h.seq < self.last_seq && h.stamp_ns > self.last_stamp_ns;
+            if !restarted {
+                return Err(Reject::StaleSequence {
+                    last: self.last_seq,
+                    got: h.seq,
+                });
+            }
+            self.last_seq = 0;
+        }
+        if h.stamp_ns < self.last_stamp_ns
+            || h.stamp_ns > now_ns.saturating_add(future_tolerance_ns)
+        {
+            return Err(Reject::BadStamp);
+        }
+        if self.last_seq != 0 {
+            self.gaps += h.seq - self.last_seq - 1;
+        }
+        self.restarts += u64::from(self.last_seq == 0 && self.last_stamp_ns != 0);
+        self.last_seq = h.seq;
+        self.last_stamp_ns = h.stamp_ns;
+        Ok(())
+    }
+    /// Forget history (after the sender restarted; its sequence starts again at 1).
+    pub fn reset(&mut self) {
+        *self = Self {
+            gaps: self.gaps,
+            restarts: self.restarts,
+            ..Self::default()
+        };
+    }
+    pub fn last_seq(&self) -> u64 {
+        self.last_seq
+    }
+}
