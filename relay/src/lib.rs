@@ -1,1 +1,15 @@
 //! tandem-relay: impairment models and the delay queue.
+//!
+//! The library half of the relay is [`impair`]: a pure, transport- and clock-agnostic model of one
+//! direction of the inter-site link (delay, jitter, delay profiles, loss, duplication, corruption,
+//! reordering, rate limit). The process glue (iceoryx2 services, the loop) lives in `run` and
+//! `main`, which feed it samples and the current time.
+
+pub mod impair;
+
+pub use impair::{
+    capacity_for, parse_trace, ConfigError, Corruptible, Delivered, DelayHistogram, DelayQueue,
+    DelaySummary, Direction, DirectionConfig, Distribution, DropCause, JitterConfig, Link,
+    LinkStats, LossConfig, ProbabilityConfig, ProfileConfig, PushOutcome, QueueFull, RelayConfig,
+    Trace, TraceError, TraceErrorKind,
+};

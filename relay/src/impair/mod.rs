@@ -1,0 +1,91 @@
+//! Impairments of one link direction: what `tandem-relay` does to a sample between the sites.
+//!
+//! A [`Link`] models one direction (T1 operator→robot or T2 robot→operator). The caller pushes each
+//! sample as it arrives together with its own clock's time (`now_ns`, monotonic nanoseconds, wall or
+//! stepped) and pops whatever is due. Nothing here reads a clock, does I/O (except reading a trace
+//! file at construction), logs, or allocates after construction; every outcome is returned as a
+//! value or counted in [`LinkStats`].
+//!
+//! Per sample, in this order:
+//! 1. **delay**: base delay from `delay_ms` or a time-varying [`ProfileConfig`], plus **jitter**
+//!    drawn from a distribution with optional lag-one correlation (see [`jitter`]); the result is
+//!    clamped to ≥ 0.
+//! 2. **loss**: Bernoulli or Gilbert–Elliott; a lost sample is counted and not queued.
+//! 3. **order**: by default the link is a serial line: release = max(arrival + delay, previous
+//!    release). With `reorder.probability` a selected sample keeps its own release time and may
+//!    overtake earlier ones.
+//! 4. **corruption**: the stored copy is perturbed through [`Corruptible`], so the receiver can
+//!    detect and reject it.
+//! 5. **duplication**: a second copy follows the original with the same release time (own
+//!    corruption draw).
+//! 6. **rate limit** (on delivery): at most one sample per `rate_limit_ms` of release time; the
+//!    others are dropped and counted.
+//!
+//! Every random draw comes from a per-concern PCG stream derived from one `seed`, so the same seed
+//! and the same inputs give the same delivery sequence, and enabling e.g. loss does not change the
+//! delays drawn for the samples (jitter is drawn for every received sample).
+//!
+//! # Configuration (TOML)
+//!
+//! ```toml
+//! [relay]
+//! seed = 42                       # every random draw derives from this
+//!
+//! [relay.t1]                      # operator → robot
+//! delay_ms = 50.0                 # constant delay (default 0)
+//! rate_limit_ms = 0.0             # deliver at most one sample per N ms (0 = off)
+//! max_delay_ms = 1000.0           # queue headroom for runtime `set --delay` (default 1000)
+//!
+//! [relay.t1.jitter]
+//! ms = 5.0                        # sigma (normal) / half-width (uniform), as netem
+//! distribution = "normal"         # uniform (default) | normal | pareto | paretonormal
+//! correlation = 0.25              # 0..1, lag-one correlation of successive draws
+//!
+//! [relay.t1.loss]
+//! model = "gilbert-elliott"       # or: model = "bernoulli", p = 0.01
+//! p_good_to_bad = 0.01
+//! p_bad_to_good = 0.3
+//! loss_in_good = 0.0              # default 0
+//! loss_in_bad = 1.0               # default 1
+//!
+//! [relay.t1.duplicate]
+//! probability = 0.001
+//! [relay.t1.corrupt]
+//! probability = 0.0001
+//! [relay.t1.reorder]              # off unless present: order-preserving by default
+//! probability = 0.01
+//!
+//! [relay.t2]                      # robot → operator
+//! delay_ms = 70.0
+//! [relay.t2.profile]              # time-varying base delay; time 0 = first sample
+//! kind = "step"                   # step: delay_ms before at_s, to_ms after
+//! at_s = 10.0
+//! to_ms = 120.0
+//! # kind = "ramp",  t0_s, t1_s, from_ms, to_ms      (delay_ms must be 0)
+//! # kind = "sine",  mean_ms, amplitude_ms, period_s (delay_ms must be 0)
+//! # kind = "trace", path = "delays.csv", repeat = false (delay_ms must be 0)
+//! ```
+//!
+//! A trace file is either one delay in ms per line at the input sample rate, or CSV
+//! `time_s,delay_ms` (optional header) interpolated linearly; `#` starts a comment. See
+//! [`parse_trace`].
+
+pub mod config;
+pub mod jitter;
+pub mod link;
+pub mod loss;
+pub mod profile;
+pub mod queue;
+pub mod rng;
+pub mod stats;
+pub mod trace;
+
+pub use config::{
+    ConfigError, Direction, DirectionConfig, Distribution, FieldValue, JitterConfig, LossConfig,
+    ProbabilityConfig, ProfileConfig, RelayConfig, DEFAULT_MAX_DELAY_MS, MAX_DELAY_MS,
+    MAX_INPUT_RATE_HZ, MAX_RATE_LIMIT_MS,
+};
+pub use link::{Corruptible, Delivered, DropCause, Link, PushOutcome};
+pub use queue::{capacity_for, DelayQueue, Entry, QueueFull};
+pub use stats::{DelayHistogram, DelaySummary, LinkStats};
+pub use trace::{parse_trace, Trace, TraceError, TraceErrorKind};
