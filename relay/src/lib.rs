@@ -8,8 +8,8 @@
 pub mod impair;
 
 pub use impair::{
-    capacity_for, parse_trace, ConfigError, Corruptible, Delivered, DelayHistogram, DelayQueue,
-    DelaySummary, Direction, DirectionConfig, Distribution, DropCause, JitterConfig, Link,
-    LinkStats, LossConfig, ProbabilityConfig, ProfileConfig, PushOutcome, QueueFull, RelayConfig,
-    Trace, TraceError, TraceErrorKind,
+    capacity_for, parse_trace, ConfigError, Corruptible, DelayHistogram, DelayQueue, DelaySummary,
+    Delivered, Direction, DirectionConfig, Distribution, DropCause, JitterConfig, Link, LinkStats,
+    LossConfig, ProbabilityConfig, ProfileConfig, PushOutcome, QueueFull, RelayConfig, Trace,
+    TraceError, TraceErrorKind,
 };

@@ -45,12 +45,20 @@ fn check_serial(out: &[Out], n: u64) -> Result<(), TestCaseError> {
     for o in out {
         let d = &o.d;
         prop_assert!(o.now_ns >= d.intended_release_ns, "delivered early: {o:?}");
-        prop_assert!(o.now_ns - d.intended_release_ns < MS, "delivered late: {o:?}");
+        prop_assert!(
+            o.now_ns - d.intended_release_ns < MS,
+            "delivered late: {o:?}"
+        );
         let own = d.arrival_ns + d.drawn_delay_ns;
         prop_assert_eq!(d.intended_release_ns, own.max(prev_release), "{:?}", o);
         prop_assert!(!d.reordered);
         if let Some(p) = prev_seq {
-            prop_assert!(d.sample.seq > p, "order broken: {} after {}", d.sample.seq, p);
+            prop_assert!(
+                d.sample.seq > p,
+                "order broken: {} after {}",
+                d.sample.seq,
+                p
+            );
         }
         prop_assert_eq!(d.index, d.sample.seq);
         prev_seq = Some(d.sample.seq);
@@ -283,8 +291,13 @@ fn reconfigure_applies_at_next_sample() {
             link.reconfigure(&cfg_delay(20.0)).unwrap();
         }
         if k == 1500 {
-            link.reconfigure(&with_jitter(cfg_delay(80.0), 5.0, Distribution::Uniform, 0.0))
-                .unwrap();
+            link.reconfigure(&with_jitter(
+                cfg_delay(80.0),
+                5.0,
+                Distribution::Uniform,
+                0.0,
+            ))
+            .unwrap();
         }
         link.push(now, S::new(k));
         while let Some(d) = link.pop_due(now) {
@@ -387,10 +400,16 @@ fn duplication_and_corruption_rates() {
     let out = run(&mut link, 0, n, MS, 100);
     let st = link.stats();
     let dup = st.duplicated as f64 / n as f64;
-    assert!((dup - 0.1).abs() < 5.0 * (0.09f64 / n as f64).sqrt(), "dup {dup}");
+    assert!(
+        (dup - 0.1).abs() < 5.0 * (0.09f64 / n as f64).sqrt(),
+        "dup {dup}"
+    );
     let copies = n + st.duplicated;
     let cor = st.corrupted as f64 / copies as f64;
-    assert!((cor - 0.05).abs() < 5.0 * (0.0475f64 / copies as f64).sqrt(), "corrupt {cor}");
+    assert!(
+        (cor - 0.05).abs() < 5.0 * (0.0475f64 / copies as f64).sqrt(),
+        "corrupt {cor}"
+    );
     assert_eq!(out.len() as u64, copies);
     for (i, o) in out.iter().enumerate() {
         if o.d.duplicate {
@@ -419,10 +438,17 @@ fn jitter_correlation_keeps_the_distribution() {
         }
         let mean = x.iter().sum::<f64>() / n as f64;
         let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n as f64;
-        let lag1 = x.windows(2).map(|w| (w[0] - mean) * (w[1] - mean)).sum::<f64>()
+        let lag1 = x
+            .windows(2)
+            .map(|w| (w[0] - mean) * (w[1] - mean))
+            .sum::<f64>()
             / (n - 1) as f64
             / var;
-        assert!((var.sqrt() - 5.0).abs() < 0.15, "rho {rho}: std {}", var.sqrt());
+        assert!(
+            (var.sqrt() - 5.0).abs() < 0.15,
+            "rho {rho}: std {}",
+            var.sqrt()
+        );
         assert!((lag1 - rho).abs() < 0.03, "rho {rho}: lag1 {lag1}");
         assert!(mean.abs() < 0.3, "rho {rho}: mean {mean}");
     }

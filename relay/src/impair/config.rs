@@ -360,7 +360,13 @@ pub(crate) fn check_range(
 }
 
 fn check_prob(field: &'static str, v: f64) -> Result<(), ConfigError> {
-    check_range(field, v, 0.0, 1.0, "a probability: a finite number in [0, 1]")
+    check_range(
+        field,
+        v,
+        0.0,
+        1.0,
+        "a probability: a finite number in [0, 1]",
+    )
 }
 
 const DELAY_ALLOWED: &str = "a finite delay in [0, 10000] ms";
@@ -451,7 +457,10 @@ impl DirectionConfig {
                             "a finite period in (0, 1e7] s",
                         ));
                     }
-                    check_delay("profile.mean_ms + profile.amplitude_ms", mean_ms + amplitude_ms)?;
+                    check_delay(
+                        "profile.mean_ms + profile.amplitude_ms",
+                        mean_ms + amplitude_ms,
+                    )?;
                 }
                 ProfileConfig::Trace { path, .. } => {
                     if path.as_os_str().is_empty() {
@@ -499,7 +508,7 @@ impl DirectionConfig {
             check_delay("max_delay_ms", m)?;
         }
         let worst = self.jitter_margin_ms() + self.static_max_base_ms().unwrap_or(0.0);
-        if !(worst <= MAX_DELAY_MS) {
+        if worst.is_nan() || worst > MAX_DELAY_MS {
             return Err(ConfigError::invalid(
                 "jitter.ms",
                 FieldValue::Num(self.jitter.map_or(0.0, |j| j.ms)),

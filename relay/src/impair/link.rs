@@ -168,7 +168,7 @@ fn needs(
     rate_hz: f64,
 ) -> Result<(f64, usize), ConfigError> {
     let max_ms = params.profile.max_ms(trace) + cfg.jitter_margin_ms();
-    if !(max_ms <= MAX_DELAY_MS) {
+    if max_ms.is_nan() || max_ms > MAX_DELAY_MS {
         return Err(ConfigError::invalid(
             "jitter.ms",
             FieldValue::Num(cfg.jitter.map_or(0.0, |j| j.ms)),
@@ -219,7 +219,9 @@ impl<T: Copy + Corruptible> Link<T> {
         };
         let params = compile(cfg);
         let (max_ms, needed) = needs(&params, cfg, trace.as_ref().map(|t| &t.1), input_rate_hz)?;
-        let headroom_ms = cfg.max_delay_ms.unwrap_or(super::config::DEFAULT_MAX_DELAY_MS);
+        let headroom_ms = cfg
+            .max_delay_ms
+            .unwrap_or(super::config::DEFAULT_MAX_DELAY_MS);
         let slots = needed.max(capacity_for(headroom_ms, input_rate_hz));
         if slots > MAX_CAPACITY {
             return Err(ConfigError::invalid(

@@ -132,9 +132,9 @@ impl Profile {
                 let phase = (t_ns as f64 / (period_s * NS_PER_S)).fract();
                 mean_ms + amplitude_ms * (std::f64::consts::TAU * phase).sin()
             }
-            Profile::Trace { repeat } => {
-                trace.map_or(0.0, |tr| tr.value_at(t_ns as f64 / NS_PER_S, rate_hz, repeat))
-            }
+            Profile::Trace { repeat } => trace.map_or(0.0, |tr| {
+                tr.value_at(t_ns as f64 / NS_PER_S, rate_hz, repeat)
+            }),
         }
     }
 

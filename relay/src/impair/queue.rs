@@ -26,9 +26,7 @@ pub fn capacity_for(max_delay_ms: f64, input_rate_hz: f64) -> usize {
     // Saturating float→int conversion.
     let in_flight = (ms * hz / 1000.0).ceil() as usize;
     let in_flight = in_flight.saturating_add(1);
-    in_flight
-        .saturating_add(in_flight / 8)
-        .saturating_add(16)
+    in_flight.saturating_add(in_flight / 8).saturating_add(16)
 }
 
 /// The queue was full; the item was not stored.
@@ -220,7 +218,9 @@ mod tests {
         q.push(10, 2, 'c').unwrap();
         q.push(7, 3, 'd').unwrap();
         assert_eq!(q.pop_due(4), None);
-        let got: Vec<char> = std::iter::from_fn(|| q.pop_due(10)).map(|e| e.item).collect();
+        let got: Vec<char> = std::iter::from_fn(|| q.pop_due(10))
+            .map(|e| e.item)
+            .collect();
         assert_eq!(got, vec!['b', 'd', 'a', 'c']);
         assert!(q.is_empty());
     }

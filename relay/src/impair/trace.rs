@@ -237,7 +237,8 @@ pub fn parse_trace(text: &str) -> Result<Trace, TraceError> {
 
 /// Reads and parses a trace file (construction time only).
 pub fn load_trace(path: &std::path::Path) -> Result<Trace, TraceError> {
-    let text = std::fs::read_to_string(path).map_err(|e| err(0, TraceErrorKind::Io(e.to_string())))?;
+    let text =
+        std::fs::read_to_string(path).map_err(|e| err(0, TraceErrorKind::Io(e.to_string())))?;
     parse_trace(&text)
 }
 
