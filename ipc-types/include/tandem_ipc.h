@@ -147,17 +147,23 @@ struct tandem_JointState {
    */
   uint32_t wrench_count;
   /**
-   * Joint positions (rad or m), or the WMM's generalized coordinates q_re.
+   * Joint positions (rad or m). For the WMM: the 4 wheel angles, then the 7 arm joints.
    */
   double q[tandem_MAX_JOINTS];
   /**
-   * Joint velocities (rad/s), or the WMM's velocity inputs v_re.
+   * Joint velocities (rad/s). For the WMM: v_re = [v_mp (4 wheel speeds); v_ma (7)].
    */
   double qd[tandem_MAX_JOINTS];
   /**
    * Measured force/torque at the handle or EE sensor, world frame (N, N·m).
    */
   double wrench[6];
+  /**
+   * Mobile base pose (x, y, φ) from odometry, world frame (m, rad); zero for fixed devices.
+   * With it the WMM's q_re = [base_pose; q[4..11]] of the paper's eq. (8).
+   */
+  double base_pose[3];
+  uint64_t _reserved;
 };
 
 /**

@@ -45,6 +45,11 @@ fn is_name(s: &str, max: usize) -> bool {
             .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'-' || b == b'_')
 }
 
+/// True if `s` is a valid component (device, process) name: 1–31 characters of `[a-z0-9_-]`.
+pub fn is_component_name(s: &str) -> bool {
+    is_name(s, 31)
+}
+
 /// A validated deployment name.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct DeploymentName(String);

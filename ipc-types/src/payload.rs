@@ -78,12 +78,16 @@ pub struct JointState {
     pub count: u32,
     /// Number of valid entries in `wrench` (0, 2, 3 or 6).
     pub wrench_count: u32,
-    /// Joint positions (rad or m), or the WMM's generalized coordinates q_re.
+    /// Joint positions (rad or m). For the WMM: the 4 wheel angles, then the 7 arm joints.
     pub q: [f64; MAX_JOINTS],
-    /// Joint velocities (rad/s), or the WMM's velocity inputs v_re.
+    /// Joint velocities (rad/s). For the WMM: v_re = [v_mp (4 wheel speeds); v_ma (7)].
     pub qd: [f64; MAX_JOINTS],
     /// Measured force/torque at the handle or EE sensor, world frame (N, N·m).
     pub wrench: [f64; 6],
+    /// Mobile base pose (x, y, φ) from odometry, world frame (m, rad); zero for fixed devices.
+    /// With it the WMM's q_re = [base_pose; q[4..11]] of the paper's eq. (8).
+    pub base_pose: [f64; 3],
+    pub _reserved: u64,
 }
 
 /// What the command's values mean.

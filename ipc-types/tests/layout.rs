@@ -23,7 +23,8 @@ fn joint_state_layout() {
     assert_eq!(offset_of!(JointState, q), 32);
     assert_eq!(offset_of!(JointState, qd), 32 + 8 * MAX_JOINTS);
     assert_eq!(offset_of!(JointState, wrench), 32 + 16 * MAX_JOINTS);
-    assert_eq!(size_of::<JointState>(), 32 + 16 * MAX_JOINTS + 48);
+    assert_eq!(offset_of!(JointState, base_pose), 32 + 16 * MAX_JOINTS + 48);
+    assert_eq!(size_of::<JointState>(), 32 + 16 * MAX_JOINTS + 48 + 32);
 }
 
 #[test]

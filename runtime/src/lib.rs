@@ -1,1 +1,26 @@
+//! What every tandem process shares: the [`Clock`](clock::Clock), the absolute-deadline
+//! [`Pacer`](pacer::Pacer), per-process metrics, real-time set-up, the deployment config, the
+//! iceoryx2 port helpers, signal handling and the exit summary.
+//!
+//! A process's `main` parses arguments, loads the [`DeploymentConfig`](config::DeploymentConfig),
+//! opens its ports, then runs its cycle through [`run_loop`](cycle::run_loop): the runtime owns the
+//! loop, the process owns only its step (copper-rs style).
 
+pub mod alloc;
+pub mod clock;
+pub mod config;
+pub mod cycle;
+pub mod logging;
+pub mod metrics;
+pub mod pacer;
+pub mod ports;
+pub mod rt;
+pub mod signals;
+pub mod summary;
+
+pub use clock::{Clock, WallClock};
+pub use config::{ConfigError, DeploymentConfig};
+pub use cycle::{run_loop, Cycle, LoopControl};
+pub use metrics::LoopMetrics;
+pub use pacer::Pacer;
+pub use summary::ProcessSummary;

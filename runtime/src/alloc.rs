@@ -1,0 +1,59 @@
+//! A counting global allocator: every tandem binary installs it, and the loop counts the
+//! allocations made *inside a cycle* on the cycle's thread. The exit summary reports them, and the
+//! integration tests assert zero after warm-up for every process kind.
+//!
+//! ```ignore
+//! #[global_allocator]
+//! static ALLOC: tandem_runtime::alloc::CountingAlloc = tandem_runtime::alloc::CountingAlloc;
+//! ```
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+static IN_CYCLE_ALLOCS: AtomicU64 = AtomicU64::new(0);
+
+thread_local! {
+    static IN_CYCLE: Cell<bool> = const { Cell::new(false) };
+}
+
+/// System allocator that counts allocations made while the current thread is in a cycle.
+pub struct CountingAlloc;
+
+// SAFETY: delegates to the system allocator; the bookkeeping touches only a const-initialised
+// thread-local Cell and an atomic, neither of which allocates.
+unsafe impl GlobalAlloc for CountingAlloc {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        note();
+        System.alloc(layout)
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        note();
+        System.alloc_zeroed(layout)
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        note();
+        System.realloc(ptr, layout, new_size)
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        System.dealloc(ptr, layout)
+    }
+}
+
+#[inline]
+fn note() {
+    if IN_CYCLE.try_with(|c| c.get()).unwrap_or(false) {
+        IN_CYCLE_ALLOCS.fetch_add(1, Ordering::Relaxed);
+    }
+}
+
+/// Marks the current thread as inside (or outside) a cycle.
+#[inline]
+pub fn set_in_cycle(on: bool) {
+    let _ = IN_CYCLE.try_with(|c| c.set(on));
+}
+
+/// Allocations counted inside cycles so far (only meaningful with [`CountingAlloc`] installed).
+pub fn in_cycle_allocations() -> u64 {
+    IN_CYCLE_ALLOCS.load(Ordering::Relaxed)
+}

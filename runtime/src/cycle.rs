@@ -1,0 +1,92 @@
+//! The fixed-rate loop every tandem process runs: wait for the absolute deadline, run the step,
+//! account time and allocations, publish status at ~10 Hz, stop on request.
+
+use crate::alloc;
+use crate::clock::Clock;
+use crate::metrics::LoopMetrics;
+use crate::pacer::{Pacer, Tick};
+use crate::signals::Signals;
+
+/// What the step sees of one cycle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cycle {
+    /// Cycle index from 0.
+    pub index: u64,
+    /// Wake-up time, ns (the clock's time base).
+    pub now_ns: u64,
+    /// Measured period, s.
+    pub dt_s: f64,
+    /// Deadlines skipped before this cycle.
+    pub skipped: u64,
+}
+
+/// What the step asks the loop to do next.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LoopControl {
+    Continue,
+    Stop,
+}
+
+/// Cycles after which allocations count (warm-up lets lazily initialised state settle).
+pub const WARMUP_CYCLES: u64 = 100;
+
+/// Result of a loop run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LoopOutcome {
+    pub cycles: u64,
+    pub overruns: u64,
+    /// Allocations inside cycles after warm-up.
+    pub cycle_allocations: u64,
+    /// True if a signal stopped the loop (rather than the step or the cycle limit).
+    pub signalled: bool,
+}
+
+/// Runs `step` every period until it returns [`LoopControl::Stop`], `max_cycles` is reached, or a
+/// stop signal arrives. `between` runs outside the timed, allocation-checked part of each cycle
+/// every `between_every` cycles (status publication, reload checks); it must not block.
+pub fn run_loop<C: Clock>(
+    clock: &mut C,
+    pacer: &mut Pacer,
+    metrics: &mut LoopMetrics,
+    signals: &Signals,
+    max_cycles: Option<u64>,
+    mut step: impl FnMut(&Cycle, &mut LoopMetrics) -> LoopControl,
+    between_every: u64,
+    mut between: impl FnMut(&Cycle, &mut LoopMetrics, u64) -> LoopControl,
+) -> LoopOutcome {
+    let mut allocs_at_warmup = None;
+    let mut signalled = false;
+    let mut index = 0u64;
+    loop {
+        if signals.stop_requested() {
+            signalled = true;
+            break;
+        }
+        if max_cycles.is_some_and(|m| index >= m) {
+            break;
+        }
+        let Tick { now_ns, deadline_ns, dt_s, skipped } = pacer.wait(clock);
+        metrics.record_period_error(now_ns.saturating_sub(deadline_ns));
+        let cycle = Cycle { index, now_ns, dt_s, skipped };
+        if index == WARMUP_CYCLES {
+            allocs_at_warmup = Some(alloc::in_cycle_allocations());
+        }
+        alloc::set_in_cycle(true);
+        let ctl = step(&cycle, metrics);
+        alloc::set_in_cycle(false);
+        metrics.record_compute(clock.now_ns().saturating_sub(now_ns));
+        metrics.cycles += 1;
+        index += 1;
+        if ctl == LoopControl::Stop {
+            break;
+        }
+        if between_every > 0
+            && index % between_every == 0
+            && between(&cycle, metrics, pacer.overruns) == LoopControl::Stop
+        {
+            break;
+        }
+    }
+    let cycle_allocations = allocs_at_warmup.map_or(0, |a| alloc::in_cycle_allocations() - a);
+    LoopOutcome { cycles: index, overruns: pacer.overruns, cycle_allocations, signalled }
+}

@@ -1,0 +1,58 @@
+//! The exit summary every process prints as one line on stdout, `TANDEM_SUMMARY {json}`, which
+//! `tandem up` collects.
+
+use crate::metrics::Percentiles;
+use serde::{Deserialize, Serialize};
+
+/// Marker that starts the summary line.
+pub const SUMMARY_PREFIX: &str = "TANDEM_SUMMARY ";
+
+/// What one process reports at exit.
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+pub struct ProcessSummary {
+    pub process: String,
+    pub cycles: u64,
+    pub overruns: u64,
+    pub samples_received: u64,
+    pub samples_rejected: u64,
+    pub watchdog_trips: u64,
+    /// Allocations made inside cycles after warm-up (must be 0).
+    pub cycle_allocations: u64,
+    pub period_error_ns: PercentilesDe,
+    pub compute_ns: PercentilesDe,
+    pub input_age_ns: PercentilesDe,
+    pub duration_s: f64,
+    /// Process-specific figures (relay: per-direction delays; plant: door angle, collisions).
+    #[serde(default)]
+    pub extra: serde_json::Map<String, serde_json::Value>,
+}
+
+/// [`Percentiles`] in a deserializable form.
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, PartialEq)]
+pub struct PercentilesDe {
+    pub p50_ns: u64,
+    pub p99_ns: u64,
+    pub p999_ns: u64,
+    pub max_ns: u64,
+    pub count: u64,
+}
+
+impl From<Percentiles> for PercentilesDe {
+    fn from(p: Percentiles) -> Self {
+        Self { p50_ns: p.p50_ns, p99_ns: p.p99_ns, p999_ns: p.p999_ns, max_ns: p.max_ns, count: p.count }
+    }
+}
+
+impl ProcessSummary {
+    /// Prints the summary line on stdout.
+    pub fn print(&self) {
+        match serde_json::to_string(self) {
+            Ok(s) => println!("{SUMMARY_PREFIX}{s}"),
+            Err(e) => eprintln!("cannot serialise summary: {e}"),
+        }
+    }
+    /// Parses a summary line, if `line` is one.
+    pub fn parse_line(line: &str) -> Option<Self> {
+        serde_json::from_str(line.strip_prefix(SUMMARY_PREFIX)?).ok()
+    }
+}
