@@ -1,11 +1,10 @@
 //! No heap allocation in push / pop_due / reconfigure / stats after construction, proven with a
-//! counting global allocator (counts only on the armed thread, so parallel tests don't interfere).
+//! counting global allocator (per-thread counts, so parallel tests don't interfere).
 
 mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use common::{MS, S};
 use tandem_relay::{
@@ -15,14 +14,15 @@ use tandem_relay::{
 
 struct Counting;
 
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 thread_local! {
     static ARMED: Cell<bool> = const { Cell::new(false) };
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
 }
 
 fn note() {
-    if ARMED.with(Cell::get) {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+    // `try_with`: the thread-locals may be gone while a thread is being torn down.
+    if ARMED.try_with(Cell::get).unwrap_or(false) {
+        let _ = ALLOCS.try_with(|n| n.set(n.get() + 1));
     }
 }
 
@@ -49,11 +49,11 @@ unsafe impl GlobalAlloc for Counting {
 static GLOBAL: Counting = Counting;
 
 fn counted<R>(f: impl FnOnce() -> R) -> (R, usize) {
-    let before = ALLOCS.load(Ordering::SeqCst);
+    let before = ALLOCS.with(Cell::get);
     ARMED.with(|a| a.set(true));
     let r = f();
     ARMED.with(|a| a.set(false));
-    (r, ALLOCS.load(Ordering::SeqCst) - before)
+    (r, ALLOCS.with(Cell::get) - before)
 }
 
 fn everything() -> DirectionConfig {
