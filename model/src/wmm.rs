@@ -1,0 +1,406 @@
+//! The wheeled mobile manipulator: mecanum platform + Gen3, in the paper's coordinates.
+//!
+//! * `q_re = [x, y, φ, q1..q7] ∈ R¹⁰` (platform pose in the world, arm joints).
+//! * `v_re = [ω1..ω4, q̇1..q̇7] ∈ R¹¹` (wheel speeds FL, FR, RL, RR; arm joint rates).
+//! * `q_ere = [q_re; θ_w] ∈ R¹⁴` adds the wheel angles; `q̇_ere = S_ere v_re`.
+//! * The arm base sits 0.0735 m ahead of the platform origin, zero height, zero yaw, so that at
+//!   `q_re0 = [0,0,0, 0,π/6,0,π/2,0,−π/6,0]` the tool point is at `x_ee0 = [0.8435, −0.0246,
+//!   0.4921]` m (robots.md's split of the paper's 0.1935 m; tested to 0.5 mm).
+//!
+//! Dynamics: the unconstrained system is one serial chain `x` (prismatic), `y` (prismatic),
+//! `φ` (revolute, carries the platform body + the arm's base link), then the seven arm joints,
+//! so the arm dynamics include the base motion exactly. The wheel spins add `I_w θ̈_w`. The
+//! reduced model (11) is `M_re = S_ereᵀ M_ere S_ere`, `C_re = S_ereᵀ (M_ere Ṡ_ere + C_ere S_ere)`,
+//! `G_re = S_ereᵀ G_ere`. Every input is a torque (four wheel motors, seven arm joints), so
+//! `E_re = I₁₁` ([`Wmm::input_matrix`]).
+
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_6};
+
+use nalgebra::{Cholesky, SMatrix, SVector, Vector2, Vector3, Vector4};
+
+use crate::chain::{coulomb_sign, BaseMotion, Chain, Friction, Inertial, Joint};
+use crate::error::ModelError;
+use crate::frame::{rot_x, rot_y, Frame};
+use crate::gen3::{gen3_base_inertial, gen3_chain};
+use crate::mecanum::MecanumParams;
+
+/// Dimension of `q_re`.
+pub const WMM_NQ: usize = 10;
+/// Dimension of `v_re`.
+pub const WMM_NV: usize = 11;
+/// Columns of [`Wmm::regressor`]: platform body (10) + 7 arm links (70) + wheel spin inertia (1)
+/// + 11 viscous + 11 Coulomb.
+pub const WMM_PARAMS: usize = 10 + 70 + 1 + 22;
+/// Arm base position in the platform frame, m.
+pub const WMM_ARM_MOUNT_X_M: f64 = 0.0735;
+
+/// The paper's initial configuration `q_re0`.
+pub fn q_re0() -> SVector<f64, 10> {
+    SVector::<f64, 10>::from_column_slice(&[
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        FRAC_PI_6,
+        0.0,
+        FRAC_PI_2,
+        0.0,
+        -FRAC_PI_6,
+        0.0,
+    ])
+}
+
+/// The WMM model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Wmm {
+    /// Platform geometry and inertia.
+    pub platform: MecanumParams,
+    /// The Gen3 alone, in its base frame (for `J_ma`, H, ∇H).
+    pub arm: Chain<7>,
+    /// Arm base frame in the platform frame.
+    pub mount: Frame,
+    /// Unconstrained chain `[x, y, φ, q1..q7]`; link 2 is the platform body.
+    pub chain: Chain<10>,
+    /// Friction per input `v_re` (wheels, then arm joints): `F_v v + F_c sgn(v_actual)`.
+    pub friction: [Friction; 11],
+}
+
+impl Default for Wmm {
+    fn default() -> Self {
+        Self::new(MecanumParams::default(), gen3_chain(), gen3_base_inertial())
+    }
+}
+
+impl Wmm {
+    /// Builds the WMM from a platform, an arm chain and the arm's base-link inertial.
+    pub fn new(platform: MecanumParams, arm: Chain<7>, arm_base: Inertial) -> Self {
+        let mount = Frame::translation(WMM_ARM_MOUNT_X_M, 0.0, 0.0);
+        let body = platform.body_inertial().combined(&arm_base.transformed(&mount));
+        // Joint frames: z along world x, then world y, then world z.
+        let r0 = rot_y(FRAC_PI_2);
+        let r1 = rot_x(-FRAC_PI_2);
+        let jx = Joint::prismatic(Frame {
+            rot: r0,
+            trans: Vector3::zeros(),
+        });
+        let jy = Joint::prismatic(Frame {
+            rot: r0.transpose() * r1,
+            trans: Vector3::zeros(),
+        });
+        let jphi = Joint::revolute(
+            Frame {
+                rot: r1.transpose(),
+                trans: Vector3::zeros(),
+            },
+            crate::chain::JointLimits::UNLIMITED,
+        );
+        let mut joints = [jx; 10];
+        joints[1] = jy;
+        joints[2] = jphi;
+        let mut links = [Inertial::zero(); 10];
+        links[2] = body;
+        for i in 0..7 {
+            joints[3 + i] = arm.joints[i];
+            links[3 + i] = arm.links[i];
+        }
+        joints[3].origin = mount.compose(&arm.joints[0].origin);
+        let mut friction = [Friction::default(); 11];
+        friction[4..].copy_from_slice(&arm.friction);
+        Self {
+            platform,
+            arm,
+            mount,
+            chain: Chain {
+                joints,
+                links,
+                friction: [Friction::default(); 10],
+                tool: arm.tool,
+                gravity: arm.gravity,
+            },
+            friction,
+        }
+    }
+
+    /// `S_q = blockdiag(P(φ), I₇)` (10×11): `q̇_re = S_q v_re`.
+    pub fn s_q(&self, phi: f64) -> SMatrix<f64, 10, 11> {
+        let mut s = SMatrix::<f64, 10, 11>::zeros();
+        s.fixed_view_mut::<3, 4>(0, 0)
+            .copy_from(&self.platform.p_matrix(phi));
+        for i in 0..7 {
+            s[(3 + i, 4 + i)] = 1.0;
+        }
+        s
+    }
+
+    /// `Ṡ_q = blockdiag(Ṗ, 0)`.
+    pub fn s_q_dot(&self, phi: f64, phi_dot: f64) -> SMatrix<f64, 10, 11> {
+        let mut s = SMatrix::<f64, 10, 11>::zeros();
+        s.fixed_view_mut::<3, 4>(0, 0)
+            .copy_from(&self.platform.p_dot(phi, phi_dot));
+        s
+    }
+
+    /// Eq. (10)–(11)'s `S_ere` (14×11): `q̇_ere = [P v_mp; v_ma; v_mp]`.
+    pub fn s_ere(&self, phi: f64) -> SMatrix<f64, 14, 11> {
+        let mut s = SMatrix::<f64, 14, 11>::zeros();
+        s.fixed_view_mut::<10, 11>(0, 0).copy_from(&self.s_q(phi));
+        for i in 0..4 {
+            s[(10 + i, i)] = 1.0;
+        }
+        s
+    }
+
+    /// `q̇_re = S_q v_re`.
+    pub fn q_dot(&self, q: &SVector<f64, 10>, v: &SVector<f64, 11>) -> SVector<f64, 10> {
+        let p = self.platform.p_matrix(q[2]);
+        let qd_mp = p * v.fixed_rows::<4>(0);
+        let mut qd = SVector::<f64, 10>::zeros();
+        qd.fixed_rows_mut::<3>(0).copy_from(&qd_mp);
+        qd.fixed_rows_mut::<7>(3).copy_from(&v.fixed_rows::<7>(4));
+        qd
+    }
+
+    /// Arm joint vector `q_ma`.
+    pub fn q_ma(q: &SVector<f64, 10>) -> SVector<f64, 7> {
+        q.fixed_rows::<7>(3).into_owned()
+    }
+
+    /// Tool-point position `x_ee` in the world, m.
+    pub fn ee_position(&self, q: &SVector<f64, 10>) -> Vector3<f64> {
+        self.chain.frames(q).tool_pos
+    }
+
+    /// Platform position `x_mp = (x, y)`, m.
+    pub fn mp_position(q: &SVector<f64, 10>) -> Vector2<f64> {
+        Vector2::new(q[0], q[1])
+    }
+
+    /// Unconstrained Jacobian `J_u = [J_mp, J_ma]` (3×10): `ẋ_ee = J_u q̇_re`.
+    pub fn j_u(&self, q: &SVector<f64, 10>) -> SMatrix<f64, 3, 10> {
+        let fr = self.chain.frames(q);
+        self.chain.position_jacobian(&fr)
+    }
+
+    /// Eq. (8): `J_1re = [J_mp P, J_ma]` (3×11), `ẋ_ee = J_1re v_re`.
+    pub fn j1(&self, q: &SVector<f64, 10>) -> SMatrix<f64, 3, 11> {
+        self.j_u(q) * self.s_q(q[2])
+    }
+
+    /// Eq. (9): `J_2re = [J_p, 0]` (2×11), `ẋ_mp = J_2re v_re`, `J_p` = first two rows of P.
+    pub fn j2(&self, q: &SVector<f64, 10>) -> SMatrix<f64, 2, 11> {
+        let p = self.platform.p_matrix(q[2]);
+        let mut j = SMatrix::<f64, 2, 11>::zeros();
+        j.fixed_view_mut::<2, 4>(0, 0)
+            .copy_from(&p.fixed_rows::<2>(0));
+        j
+    }
+
+    /// `J̇_1re` along `v_re`: `J̇_u S_q + J_u Ṡ_q`.
+    pub fn j1_dot(&self, q: &SVector<f64, 10>, v: &SVector<f64, 11>) -> SMatrix<f64, 3, 11> {
+        let fr = self.chain.frames(q);
+        let qd = self.q_dot(q, v);
+        let ju = self.chain.position_jacobian(&fr);
+        let jud = self.chain.jacobian_dot(&fr, &qd).fixed_rows::<3>(0).into_owned();
+        jud * self.s_q(q[2]) + ju * self.s_q_dot(q[2], qd[2])
+    }
+
+    /// `J̇_1re v_re`: the velocity-product part of `ẍ_ee`.
+    pub fn j1_dot_v(&self, q: &SVector<f64, 10>, v: &SVector<f64, 11>) -> Vector3<f64> {
+        self.j1_dot(q, v) * v
+    }
+
+    /// `J̇_2re` along `v_re`.
+    pub fn j2_dot(&self, q: &SVector<f64, 10>, v: &SVector<f64, 11>) -> SMatrix<f64, 2, 11> {
+        let qd = self.q_dot(q, v);
+        let pd = self.platform.p_dot(q[2], qd[2]);
+        let mut j = SMatrix::<f64, 2, 11>::zeros();
+        j.fixed_view_mut::<2, 4>(0, 0)
+            .copy_from(&pd.fixed_rows::<2>(0));
+        j
+    }
+
+    /// Arm position Jacobian `J_ma` (3×7) in the arm base frame (H, ∇H, σ_min do not depend on
+    /// the platform yaw, which only rotates it).
+    pub fn j_ma(&self, q: &SVector<f64, 10>) -> SMatrix<f64, 3, 7> {
+        let fr = self.arm.frames(&Self::q_ma(q));
+        self.arm.position_jacobian(&fr)
+    }
+
+    /// Eq. (11): `M_re = S_ereᵀ M_ere S_ere` (11×11).
+    pub fn mass_matrix(&self, q: &SVector<f64, 10>) -> SMatrix<f64, 11, 11> {
+        let fr = self.chain.frames(q);
+        let mu = self.chain.mass_matrix(&fr);
+        let s = self.s_q(q[2]);
+        let mut m = s.transpose() * mu * s;
+        for i in 0..4 {
+            m[(i, i)] += self.platform.wheel_spin_inertia;
+        }
+        m
+    }
+
+    /// Eq. (11): `C_re = S_ereᵀ (M_ere Ṡ_ere + C_ere S_ere)` (11×11); `Ṁ_re − 2 C_re` is skew.
+    pub fn coriolis_matrix(
+        &self,
+        q: &SVector<f64, 10>,
+        v: &SVector<f64, 11>,
+    ) -> SMatrix<f64, 11, 11> {
+        let fr = self.chain.frames(q);
+        let qd = self.q_dot(q, v);
+        let mu = self.chain.mass_matrix(&fr);
+        let cu = self.chain.coriolis_matrix(&fr, &qd);
+        let s = self.s_q(q[2]);
+        let sd = self.s_q_dot(q[2], qd[2]);
+        s.transpose() * (mu * sd + cu * s)
+    }
+
+    /// Eq. (11): `G_re = S_ereᵀ G_ere`.
+    pub fn gravity(&self, q: &SVector<f64, 10>) -> SVector<f64, 11> {
+        let fr = self.chain.frames(q);
+        self.s_q(q[2]).transpose() * self.chain.gravity_torque(&fr)
+    }
+
+    /// Eq. (11): `E_re = S_ereᵀ E_ere = I₁₁` — all eleven inputs are motor torques.
+    pub fn input_matrix() -> SMatrix<f64, 11, 11> {
+        SMatrix::<f64, 11, 11>::identity()
+    }
+
+    /// `F_f,re`: viscous on `v` plus Coulomb on `sgn(v_actual)`.
+    pub fn friction_torque(
+        &self,
+        v_actual: &SVector<f64, 11>,
+        v: &SVector<f64, 11>,
+    ) -> SVector<f64, 11> {
+        SVector::<f64, 11>::from_fn(|i, _| {
+            self.friction[i].viscous * v[i] + self.friction[i].coulomb * coulomb_sign(v_actual[i])
+        })
+    }
+
+    /// `M_re a + C_re v + G_re` via Newton–Euler on the unconstrained chain (no friction, no
+    /// contact force); with `v = v_re`, `a = v̇_re` the inverse dynamics of (11).
+    pub fn inverse_dynamics(
+        &self,
+        q: &SVector<f64, 10>,
+        v: &SVector<f64, 11>,
+        a: &SVector<f64, 11>,
+    ) -> SVector<f64, 11> {
+        let fr = self.chain.frames(q);
+        let qd = self.q_dot(q, v);
+        let s = self.s_q(q[2]);
+        let sd = self.s_q_dot(q[2], qd[2]);
+        let au = s * a + sd * v;
+        let tau_u = self
+            .chain
+            .modified_rnea(&fr, &qd, &qd, &au, &BaseMotion::default(), true);
+        let mut tau = s.transpose() * tau_u;
+        for i in 0..4 {
+            tau[i] += self.platform.wheel_spin_inertia * a[i];
+        }
+        tau
+    }
+
+    /// Plant forward dynamics (11): `v̇_re = M_re⁻¹ (E_re τ_re − C_re v − G_re − F_f,re −
+    /// J_1reᵀ f_ee)`. `f_ee` is the force the environment receives from the EE (eq. (7)).
+    pub fn forward_dynamics(
+        &self,
+        q: &SVector<f64, 10>,
+        v: &SVector<f64, 11>,
+        tau: &SVector<f64, 11>,
+        f_ee: &Vector3<f64>,
+    ) -> Result<SVector<f64, 11>, ModelError> {
+        let zero = SVector::<f64, 11>::zeros();
+        let bias = self.inverse_dynamics(q, v, &zero) + self.friction_torque(v, v);
+        let rhs = tau - bias - self.j1(q).transpose() * f_ee;
+        let chol = Cholesky::new(self.mass_matrix(q)).ok_or(ModelError::Singular {
+            what: "WMM mass matrix M_re",
+        })?;
+        Ok(chol.solve(&rhs))
+    }
+
+    /// Forward dynamics with prescribed wheel speeds (velocity-controlled base): the wheel
+    /// accelerations are given, the arm accelerations follow from the arm rows of (11).
+    /// Returns `(v̇_re, wheel torques the base drives must deliver)`.
+    pub fn forward_dynamics_prescribed_wheels(
+        &self,
+        q: &SVector<f64, 10>,
+        v: &SVector<f64, 11>,
+        wheel_acc: &Vector4<f64>,
+        tau_arm: &SVector<f64, 7>,
+        f_ee: &Vector3<f64>,
+    ) -> Result<(SVector<f64, 11>, Vector4<f64>), ModelError> {
+        let zero = SVector::<f64, 11>::zeros();
+        let bias = self.inverse_dynamics(q, v, &zero)
+            + self.friction_torque(v, v)
+            + self.j1(q).transpose() * f_ee;
+        let m = self.mass_matrix(q);
+        let maa = m.fixed_view::<7, 7>(4, 4).into_owned();
+        let mam = m.fixed_view::<7, 4>(4, 0).into_owned();
+        let rhs = tau_arm - bias.fixed_rows::<7>(4) - mam * wheel_acc;
+        let chol = Cholesky::new(maa).ok_or(ModelError::Singular {
+            what: "WMM arm mass matrix",
+        })?;
+        let acc_arm = chol.solve(&rhs);
+        let mut vd = SVector::<f64, 11>::zeros();
+        vd.fixed_rows_mut::<4>(0).copy_from(wheel_acc);
+        vd.fixed_rows_mut::<7>(4).copy_from(&acc_arm);
+        let tau_w: Vector4<f64> =
+            m.fixed_view::<4, 11>(0, 0) * vd + bias.fixed_rows::<4>(0);
+        Ok((vd, tau_w))
+    }
+
+    /// True parameter vector in the layout of [`Wmm::regressor`].
+    pub fn parameters(&self) -> SVector<f64, WMM_PARAMS> {
+        let mut p = SVector::<f64, WMM_PARAMS>::zeros();
+        for i in 0..8 {
+            p.fixed_rows_mut::<10>(10 * i)
+                .copy_from(&self.chain.links[2 + i].parameters());
+        }
+        p[80] = self.platform.wheel_spin_inertia;
+        for i in 0..11 {
+            p[81 + i] = self.friction[i].viscous;
+            p[92 + i] = self.friction[i].coulomb;
+        }
+        p
+    }
+
+    /// Eq. (16) without the impedance terms: `Y_re(q, v_re, v, a) θ_re = M_re a + C_re v + G_re
+    /// + F_f,re`, `v_re` actual, `v`, `a` reference. Layout: platform body (cols 0..10, about the
+    /// platform origin), arm links 1..7 (10..80), wheel spin inertia (80), viscous (81..92),
+    /// Coulomb (92..103). Of the platform's 10 only `m, m·cx, m·cy, Izz` act on planar motion.
+    pub fn regressor(
+        &self,
+        q: &SVector<f64, 10>,
+        v_actual: &SVector<f64, 11>,
+        v: &SVector<f64, 11>,
+        a: &SVector<f64, 11>,
+    ) -> Result<SMatrix<f64, 11, WMM_PARAMS>, ModelError> {
+        let fr = self.chain.frames(q);
+        let qd = self.q_dot(q, v_actual);
+        let s = self.s_q(q[2]);
+        let sd = self.s_q_dot(q[2], qd[2]);
+        let vu = s * v;
+        let au = s * a + sd * v;
+        let mut yu = SMatrix::<f64, 10, 80>::zeros();
+        self.chain.link_regressor_into(
+            &fr,
+            &qd,
+            &vu,
+            &au,
+            &BaseMotion::default(),
+            true,
+            2,
+            &mut yu,
+            0,
+        )?;
+        let mut y = SMatrix::<f64, 11, WMM_PARAMS>::zeros();
+        y.fixed_view_mut::<11, 80>(0, 0)
+            .copy_from(&(s.transpose() * yu));
+        for i in 0..4 {
+            y[(i, 80)] = a[i];
+        }
+        for i in 0..11 {
+            y[(i, 81 + i)] = v[i];
+            y[(i, 92 + i)] = coulomb_sign(v_actual[i]);
+        }
+        Ok(y)
+    }
+}
