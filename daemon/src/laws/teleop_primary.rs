@@ -1,0 +1,582 @@
+//! Required Cartesian velocities of the primary teleoperation subsystem (first local robot ↔ the
+//! WMM's end-effector): Eqs. (38), (39) without delay and (60), (61) with delay.
+//!
+//! The delayed laws are split by site. Each site computes its law from its own signals and the
+//! latest packet received from the other site, which is the other site's filtered signals
+//! delayed by the channel: the operator site evaluates (60) with {x̃_ee, x̃̇_ee, f̃_ee}(t − T2), the
+//! robot site evaluates (61) with {x̃_1lo, x̃̇_1lo, f̃_1h}(t − T1). With a current packet (T = 0)
+//! (60)/(61) are algebraically (38)/(39) (tested).
+//!
+//! Reference accelerations: (60)/(61) are affine in their inputs with constant gains, so
+//! d/dt ẋʳ is the same linear map applied to the input derivatives (x → ẋ measured,
+//! x̃ → x̃̇, x̃̇ → x̃̈ = C(ẋ − x̃̇), f̃ → f̃̇ = C(f − f̃)); for a constant delay d/dt[y(t − T)] = ẏ(t − T),
+//! which is why a [`SitePacket`] carries x̃̈ and f̃̇ too. No numerical differentiation anywhere.
+
+use nalgebra::SVector;
+
+use super::force_filter::{FilteredForce, FilteredKinematics, PointFilters};
+use super::{check_finite, check_positive, Law, LawError};
+
+/// Diagonal gains of one teleoperation subsystem (i = 1 primary, i = 2 secondary), per axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TeleopGains<const N: usize> {
+    /// Position scaling k_p (remote = k_p · local), dimensionless, > 0.
+    pub k_p: SVector<f64, N>,
+    /// Force scaling k_f (local force = k_f⁻¹ · remote force), dimensionless, > 0.
+    pub k_f: SVector<f64, N>,
+    /// Λ (1/s), > 0.
+    pub lambda_per_s: SVector<f64, N>,
+    /// Υ (s/kg), > 0.
+    pub upsilon_s_per_kg: SVector<f64, N>,
+    /// ε (dimensionless); must exceed −2 − C⁻¹Λ (42)/(43); Table II uses (45).
+    pub epsilon: SVector<f64, N>,
+    /// Filter bandwidth C of (17) (rad/s), > 0.
+    pub bandwidth_rad_s: SVector<f64, N>,
+}
+
+impl<const N: usize> TeleopGains<N> {
+    /// Checks ranges: k_p, k_f, Λ, Υ, C > 0 and finite; ε finite and > −2 − C⁻¹Λ.
+    pub fn validate(&self) -> Result<(), LawError> {
+        check_positive("k_p", &self.k_p)?;
+        check_positive("k_f", &self.k_f)?;
+        check_positive("lambda_per_s", &self.lambda_per_s)?;
+        check_positive("upsilon_s_per_kg", &self.upsilon_s_per_kg)?;
+        check_positive("bandwidth_rad_s", &self.bandwidth_rad_s)?;
+        check_finite("epsilon", &self.epsilon)?;
+        for i in 0..N {
+            let bound =
+                super::epsilon::epsilon_lower_bound(self.lambda_per_s[i], self.bandwidth_rad_s[i]);
+            if self.epsilon[i] <= bound {
+                return Err(LawError::InvalidGain {
+                    field: "epsilon",
+                    value: self.epsilon[i],
+                    allowed: "must be > -2 - lambda/C (Eqs. (42)/(43))",
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What one site sends the other each cycle: its filtered position, velocity, acceleration and
+/// force (with derivative). Both directions use this shape; the MP side sends a zero force.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SitePacket<const N: usize> {
+    /// x̃, x̃̇ = C(x − x̃), x̃̈ = C(ẋ − x̃̇).
+    pub kin: FilteredKinematics<N>,
+    /// f̃ and f̃̇ = C(f − f̃).
+    pub force: FilteredForce<N>,
+}
+
+/// A required Cartesian velocity ẋʳ and its analytic time derivative ẍʳ.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RequiredMotion<const N: usize> {
+    /// ẋʳ (m/s).
+    pub xdot_m_s: SVector<f64, N>,
+    /// ẍʳ = d/dt ẋʳ (m/s²).
+    pub xddot_m_s2: SVector<f64, N>,
+}
+
+impl<const N: usize> Default for RequiredMotion<N> {
+    fn default() -> Self {
+        Self {
+            xdot_m_s: SVector::zeros(),
+            xddot_m_s2: SVector::zeros(),
+        }
+    }
+}
+
+/// Eq. (38), no delay: the first local robot's required velocity
+/// ẋʳ_1lo = k_p1⁻¹{x̃̇_ee + Λ1(x̃_ee − k_p1 x_1lo) − Υ1[f̃_ee − (k_f1 + k_p1) f̃_1h]} − ε1 x̃̇_1lo.
+#[allow(clippy::too_many_arguments)]
+pub fn eq38_local_required_velocity<const N: usize>(
+    g: &TeleopGains<N>,
+    x_1lo_m: &SVector<f64, N>,
+    xt_dot_1lo_m_s: &SVector<f64, N>,
+    ft_1h_n: &SVector<f64, N>,
+    xt_ee_m: &SVector<f64, N>,
+    xt_dot_ee_m_s: &SVector<f64, N>,
+    ft_ee_n: &SVector<f64, N>,
+) -> SVector<f64, N> {
+    let braces = xt_dot_ee_m_s
+        + g.lambda_per_s
+            .component_mul(&(xt_ee_m - g.k_p.component_mul(x_1lo_m)))
+        - g.upsilon_s_per_kg
+            .component_mul(&(ft_ee_n - (g.k_f + g.k_p).component_mul(ft_1h_n)));
+    braces.component_div(&g.k_p) - g.epsilon.component_mul(xt_dot_1lo_m_s)
+}
+
+/// Eq. (39), no delay: the end-effector's required velocity
+/// ẋʳ_ee = k_p1 x̃̇_1lo + Λ1(k_p1 x̃_1lo − x_ee) + Υ1 k_f1 f̃_1h − ε1 x̃̇_ee.
+pub fn eq39_remote_required_velocity<const N: usize>(
+    g: &TeleopGains<N>,
+    x_ee_m: &SVector<f64, N>,
+    xt_dot_ee_m_s: &SVector<f64, N>,
+    xt_1lo_m: &SVector<f64, N>,
+    xt_dot_1lo_m_s: &SVector<f64, N>,
+    ft_1h_n: &SVector<f64, N>,
+) -> SVector<f64, N> {
+    g.k_p.component_mul(xt_dot_1lo_m_s)
+        + g.lambda_per_s
+            .component_mul(&(g.k_p.component_mul(xt_1lo_m) - x_ee_m))
+        + g.upsilon_s_per_kg
+            .component_mul(&g.k_f.component_mul(ft_1h_n))
+        - g.epsilon.component_mul(xt_dot_ee_m_s)
+}
+
+/// Eq. (60), operator site with delay:
+/// ẋʳ_1lo = k_p1⁻¹{e^{−sT2}(x̃̇_ee + Λ1 x̃_ee) − Λ1 k_p1 x_1lo − Υ1[e^{−sT2} f̃_ee − (k_f1 + k_p1) f̃_1h]} − ε1 x̃̇_1lo.
+///
+/// `remote` is the robot packet as received (i.e. already delayed by T2); `x_1lo_m`,
+/// `xdot_1lo_m_s` are the measured device position/velocity; `own`, `own_force` its filtered
+/// signals. Returns ẋʳ_1lo and its analytic derivative.
+pub fn eq60_local_required_motion<const N: usize>(
+    g: &TeleopGains<N>,
+    x_1lo_m: &SVector<f64, N>,
+    xdot_1lo_m_s: &SVector<f64, N>,
+    own: &FilteredKinematics<N>,
+    own_force: &FilteredForce<N>,
+    remote: &SitePacket<N>,
+) -> RequiredMotion<N> {
+    // The law is affine in its signals with constant gains: evaluate it on the values, then on
+    // their derivatives.
+    let law = |x_lo: &SVector<f64, N>,
+               xt_dot_lo: &SVector<f64, N>,
+               ft_h: &SVector<f64, N>,
+               rem_x: &SVector<f64, N>,
+               rem_xdot: &SVector<f64, N>,
+               rem_f: &SVector<f64, N>| {
+        let braces = (rem_xdot + g.lambda_per_s.component_mul(rem_x))
+            - g.lambda_per_s.component_mul(&g.k_p.component_mul(x_lo))
+            - g.upsilon_s_per_kg
+                .component_mul(&(rem_f - (g.k_f + g.k_p).component_mul(ft_h)));
+        braces.component_div(&g.k_p) - g.epsilon.component_mul(xt_dot_lo)
+    };
+    RequiredMotion {
+        xdot_m_s: law(
+            x_1lo_m,
+            &own.xdot_m_s,
+            &own_force.f_n,
+            &remote.kin.x_m,
+            &remote.kin.xdot_m_s,
+            &remote.force.f_n,
+        ),
+        xddot_m_s2: law(
+            xdot_1lo_m_s,
+            &own.xddot_m_s2,
+            &own_force.fdot_n_s,
+            &remote.kin.xdot_m_s,
+            &remote.kin.xddot_m_s2,
+            &remote.force.fdot_n_s,
+        ),
+    }
+}
+
+/// Eq. (61), robot site with delay:
+/// ẋʳ_ee = e^{−sT1} k_p1(x̃̇_1lo + Λ1 x̃_1lo) − Λ1 x_ee + e^{−sT1} k_f1 Υ1 f̃_1h − ε1 x̃̇_ee.
+///
+/// `remote` is the operator packet as received (delayed by T1); `x_ee_m`, `xdot_ee_m_s` the
+/// measured EE position/velocity; `own` its filtered signals. Returns ẋʳ_ee and its derivative.
+pub fn eq61_remote_required_motion<const N: usize>(
+    g: &TeleopGains<N>,
+    x_ee_m: &SVector<f64, N>,
+    xdot_ee_m_s: &SVector<f64, N>,
+    own: &FilteredKinematics<N>,
+    remote: &SitePacket<N>,
+) -> RequiredMotion<N> {
+    let law = |x_ee: &SVector<f64, N>,
+               xt_dot_ee: &SVector<f64, N>,
+               rem_x: &SVector<f64, N>,
+               rem_xdot: &SVector<f64, N>,
+               rem_f: &SVector<f64, N>| {
+        g.k_p
+            .component_mul(&(rem_xdot + g.lambda_per_s.component_mul(rem_x)))
+            - g.lambda_per_s.component_mul(x_ee)
+            + g.k_f
+                .component_mul(&g.upsilon_s_per_kg.component_mul(rem_f))
+            - g.epsilon.component_mul(xt_dot_ee)
+    };
+    RequiredMotion {
+        xdot_m_s: law(
+            x_ee_m,
+            &own.xdot_m_s,
+            &remote.kin.x_m,
+            &remote.kin.xdot_m_s,
+            &remote.force.f_n,
+        ),
+        xddot_m_s2: law(
+            xdot_ee_m_s,
+            &own.xddot_m_s2,
+            &remote.kin.xdot_m_s,
+            &remote.kin.xddot_m_s2,
+            &remote.force.fdot_n_s,
+        ),
+    }
+}
+
+/// Measurements of one Cartesian point for one cycle (raw, unfiltered).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointMeasurement<const N: usize> {
+    /// x (m).
+    pub x_m: SVector<f64, N>,
+    /// ẋ (m/s), from the encoders via the Jacobian.
+    pub xdot_m_s: SVector<f64, N>,
+    /// Raw F/T force f (N): f_ih on a local robot (force the operator exerts), f_ee on the EE.
+    pub f_n: SVector<f64, N>,
+}
+
+impl<const N: usize> Default for PointMeasurement<N> {
+    fn default() -> Self {
+        Self {
+            x_m: SVector::zeros(),
+            xdot_m_s: SVector::zeros(),
+            f_n: SVector::zeros(),
+        }
+    }
+}
+
+/// Input of a teleop site law: own raw measurement + the latest packet from the other site.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TeleopSiteInput<const N: usize> {
+    /// This site's point (x, ẋ, raw f).
+    pub own: PointMeasurement<N>,
+    /// The other site's packet as received (already delayed by the channel).
+    pub remote: SitePacket<N>,
+}
+
+/// Output of a teleop site law.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TeleopSiteOutput<const N: usize> {
+    /// ẋʳ and ẍʳ for this site's joint-level controller.
+    pub required: RequiredMotion<N>,
+    /// This site's filtered force f̃ and f̃̇ (for ρ of (13)/(15) and its derivative).
+    pub force: FilteredForce<N>,
+    /// The packet to send to the other site this cycle.
+    pub packet: SitePacket<N>,
+}
+
+/// Operator-site primary law: filters of x_1lo and f_1h (17) + Eq. (60).
+#[derive(Debug, Clone, Copy)]
+pub struct PrimaryOperatorSite<const N: usize> {
+    gains: TeleopGains<N>,
+    filters: PointFilters<N>,
+    active: bool,
+}
+
+/// Robot-site primary law: filters of x_ee and f_ee (17) + Eq. (61).
+#[derive(Debug, Clone, Copy)]
+pub struct PrimaryRobotSite<const N: usize> {
+    gains: TeleopGains<N>,
+    filters: PointFilters<N>,
+    active: bool,
+}
+
+macro_rules! impl_site_law {
+    ($ty:ident, $compute:expr) => {
+        impl<const N: usize> $ty<N> {
+            /// A law with validated gains, inactive until `activate`.
+            pub fn new(gains: TeleopGains<N>) -> Result<Self, LawError> {
+                gains.validate()?;
+                Ok(Self {
+                    gains,
+                    filters: PointFilters::new(gains.bandwidth_rad_s),
+                    active: false,
+                })
+            }
+
+            /// The gains in use.
+            pub fn gains(&self) -> &TeleopGains<N> {
+                &self.gains
+            }
+        }
+
+        impl<const N: usize> Law for $ty<N> {
+            type Config = TeleopGains<N>;
+            type Input = TeleopSiteInput<N>;
+            type Output = TeleopSiteOutput<N>;
+
+            fn configure(&mut self, config: &TeleopGains<N>) -> Result<(), LawError> {
+                config.validate()?;
+                self.gains = *config;
+                self.filters.position.set_bandwidth(config.bandwidth_rad_s);
+                self.filters.force.set_bandwidth(config.bandwidth_rad_s);
+                Ok(())
+            }
+
+            fn activate(&mut self, input: &TeleopSiteInput<N>) {
+                self.filters.reset(&input.own.x_m, &input.own.f_n);
+                self.active = true;
+            }
+
+            fn step(
+                &mut self,
+                dt_s: f64,
+                input: &TeleopSiteInput<N>,
+                out: &mut TeleopSiteOutput<N>,
+            ) {
+                let m = &input.own;
+                // 1. outputs from the previous filter states and the current raw measurement
+                let (kin, force) = self.filters.read(&m.x_m, &m.xdot_m_s, &m.f_n);
+                let compute = $compute;
+                out.required = compute(&self.gains, m, &kin, &force, &input.remote);
+                out.force = force;
+                out.packet = SitePacket { kin, force };
+                // 2. then advance the filters over this cycle
+                if self.active {
+                    self.filters.step(dt_s, &m.x_m, &m.f_n);
+                }
+            }
+
+            fn deactivate(&mut self) {
+                self.active = false;
+            }
+        }
+    };
+}
+
+impl_site_law!(
+    PrimaryOperatorSite,
+    |g: &TeleopGains<N>,
+     m: &PointMeasurement<N>,
+     kin: &FilteredKinematics<N>,
+     force: &FilteredForce<N>,
+     remote: &SitePacket<N>| {
+        eq60_local_required_motion(g, &m.x_m, &m.xdot_m_s, kin, force, remote)
+    }
+);
+
+impl_site_law!(
+    PrimaryRobotSite,
+    |g: &TeleopGains<N>,
+     m: &PointMeasurement<N>,
+     kin: &FilteredKinematics<N>,
+     _force: &FilteredForce<N>,
+     remote: &SitePacket<N>| {
+        eq61_remote_required_motion(g, &m.x_m, &m.xdot_m_s, kin, remote)
+    }
+);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector3;
+
+    pub(crate) fn table2_primary() -> TeleopGains<3> {
+        TeleopGains {
+            k_p: Vector3::repeat(3.0),
+            k_f: Vector3::repeat(6.0),
+            lambda_per_s: Vector3::repeat(4.8),
+            upsilon_s_per_kg: Vector3::repeat(0.01),
+            epsilon: Vector3::repeat(-1.2),
+            bandwidth_rad_s: Vector3::repeat(50.0),
+        }
+    }
+
+    fn v(a: f64, b: f64, c: f64) -> Vector3<f64> {
+        Vector3::new(a, b, c)
+    }
+
+    fn kin(x: Vector3<f64>, xd: Vector3<f64>, xdd: Vector3<f64>) -> FilteredKinematics<3> {
+        FilteredKinematics {
+            x_m: x,
+            xdot_m_s: xd,
+            xddot_m_s2: xdd,
+        }
+    }
+
+    fn frc(f: Vector3<f64>, fd: Vector3<f64>) -> FilteredForce<3> {
+        FilteredForce {
+            f_n: f,
+            fdot_n_s: fd,
+        }
+    }
+
+    #[test]
+    fn eq38_hand_case() {
+        // 1-D by hand: k_p=3, k_f=6, Λ=4.8, Υ=0.01, ε=-1.2;
+        // x_1lo=0.1, x̃̇_1lo=0.2, f̃_1h=1, x̃_ee=0.2, x̃̇_ee=0.5, f̃_ee=3
+        // braces = 0.5 + 4.8(0.2 − 0.3) − 0.01(3 − 9·1) = 0.5 − 0.48 + 0.06 = 0.08
+        // ẋʳ = 0.08/3 + 1.2·0.2 = 0.026667 + 0.24
+        let g = table2_primary();
+        let r = eq38_local_required_velocity(
+            &g,
+            &Vector3::repeat(0.1),
+            &Vector3::repeat(0.2),
+            &Vector3::repeat(1.0),
+            &Vector3::repeat(0.2),
+            &Vector3::repeat(0.5),
+            &Vector3::repeat(3.0),
+        );
+        assert!((r[0] - (0.08 / 3.0 + 0.24)).abs() < 1e-12, "{r}");
+    }
+
+    #[test]
+    fn eq39_hand_case() {
+        // ẋʳ_ee = 3·0.2 + 4.8(3·0.1 − 0.25) + 0.01·6·1 + 1.2·0.4 = 0.6 + 0.24 + 0.06 + 0.48
+        let g = table2_primary();
+        let r = eq39_remote_required_velocity(
+            &g,
+            &Vector3::repeat(0.25),
+            &Vector3::repeat(0.4),
+            &Vector3::repeat(0.1),
+            &Vector3::repeat(0.2),
+            &Vector3::repeat(1.0),
+        );
+        assert!((r[1] - 1.38).abs() < 1e-12, "{r}");
+    }
+
+    #[test]
+    fn delayed_laws_reduce_to_undelayed_with_current_packets() {
+        let g = table2_primary();
+        let lo = kin(v(0.1, -0.2, 0.05), v(0.3, 0.1, -0.2), v(1.0, 2.0, 3.0));
+        let lo_f = frc(v(1.0, -2.0, 0.5), v(4.0, 5.0, 6.0));
+        let ee = kin(v(0.31, -0.55, 0.2), v(0.8, 0.2, -0.7), v(-1.0, 0.0, 2.0));
+        let ee_f = frc(v(3.0, 1.0, -4.0), v(0.0, 1.0, 2.0));
+        let x_1lo = v(0.11, -0.19, 0.04);
+        let x_ee = v(0.3, -0.56, 0.21);
+        let op = eq60_local_required_motion(
+            &g,
+            &x_1lo,
+            &v(0.0, 0.0, 0.0),
+            &lo,
+            &lo_f,
+            &SitePacket {
+                kin: ee,
+                force: ee_f,
+            },
+        );
+        let ref38 = eq38_local_required_velocity(
+            &g,
+            &x_1lo,
+            &lo.xdot_m_s,
+            &lo_f.f_n,
+            &ee.x_m,
+            &ee.xdot_m_s,
+            &ee_f.f_n,
+        );
+        assert!((op.xdot_m_s - ref38).norm() < 1e-12);
+        let rob = eq61_remote_required_motion(
+            &g,
+            &x_ee,
+            &v(0.0, 0.0, 0.0),
+            &ee,
+            &SitePacket {
+                kin: lo,
+                force: lo_f,
+            },
+        );
+        let ref39 = eq39_remote_required_velocity(
+            &g,
+            &x_ee,
+            &ee.xdot_m_s,
+            &lo.x_m,
+            &lo.xdot_m_s,
+            &lo_f.f_n,
+        );
+        assert!((rob.xdot_m_s - ref39).norm() < 1e-12);
+    }
+
+    /// Eq. (40): ρ̄_1re − k_p1 ρ̄_1lo = [(1 + ε1)s + Λ1] 𝒳̃1 + (Λ1 + s) 𝒳1 holds identically.
+    #[test]
+    fn eq40_identity_holds() {
+        let g = table2_primary();
+        let lo = kin(v(0.1, -0.2, 0.05), v(0.3, 0.1, -0.2), v(0.0, 0.0, 0.0));
+        let lo_f = frc(v(1.0, -2.0, 0.5), v(0.0, 0.0, 0.0));
+        let ee = kin(v(0.31, -0.55, 0.2), v(0.8, 0.2, -0.7), v(0.0, 0.0, 0.0));
+        let ee_f = frc(v(3.0, 1.0, -4.0), v(0.0, 0.0, 0.0));
+        let (x_1lo, xd_1lo) = (v(0.11, -0.19, 0.04), v(0.2, 0.3, -0.1));
+        let (x_ee, xd_ee) = (v(0.3, -0.56, 0.21), v(0.7, 0.1, -0.3));
+        let r_lo = eq38_local_required_velocity(
+            &g,
+            &x_1lo,
+            &lo.xdot_m_s,
+            &lo_f.f_n,
+            &ee.x_m,
+            &ee.xdot_m_s,
+            &ee_f.f_n,
+        );
+        let r_ee = eq39_remote_required_velocity(
+            &g,
+            &x_ee,
+            &ee.xdot_m_s,
+            &lo.x_m,
+            &lo.xdot_m_s,
+            &lo_f.f_n,
+        );
+        let rho_lo = r_lo - xd_1lo - g.upsilon_s_per_kg.component_mul(&lo_f.f_n); // (25)
+        let rho_re = r_ee - xd_ee - g.upsilon_s_per_kg.component_mul(&ee_f.f_n); // (32)
+        let lhs = rho_re - g.k_p.component_mul(&rho_lo);
+        let xt = g.k_p.component_mul(&lo.x_m) - ee.x_m;
+        let xt_dot = g.k_p.component_mul(&lo.xdot_m_s) - ee.xdot_m_s;
+        let x = g.k_p.component_mul(&x_1lo) - x_ee;
+        let x_dot = g.k_p.component_mul(&xd_1lo) - xd_ee;
+        let rhs = (Vector3::repeat(1.0) + g.epsilon).component_mul(&xt_dot)
+            + g.lambda_per_s.component_mul(&xt)
+            + g.lambda_per_s.component_mul(&x)
+            + x_dot;
+        assert!((lhs - rhs).norm() < 1e-12, "{lhs} vs {rhs}");
+    }
+
+    #[test]
+    fn acceleration_is_derivative_of_velocity() {
+        // Advance every input linearly along its stated derivative and compare the finite
+        // difference of ẋʳ with the analytic ẍʳ (exact for an affine law).
+        let g = table2_primary();
+        let lo = kin(v(0.1, -0.2, 0.05), v(0.3, 0.1, -0.2), v(1.0, 2.0, 3.0));
+        let lo_f = frc(v(1.0, -2.0, 0.5), v(4.0, 5.0, 6.0));
+        let ee = kin(v(0.31, -0.55, 0.2), v(0.8, 0.2, -0.7), v(-1.0, 0.0, 2.0));
+        let ee_f = frc(v(3.0, 1.0, -4.0), v(0.0, 1.0, 2.0));
+        let (x, xd) = (v(0.11, -0.19, 0.04), v(0.2, 0.3, -0.1));
+        let h = 1e-6;
+        let adv_k = |k: &FilteredKinematics<3>| {
+            kin(
+                k.x_m + k.xdot_m_s * h,
+                k.xdot_m_s + k.xddot_m_s2 * h,
+                k.xddot_m_s2,
+            )
+        };
+        let adv_f = |f: &FilteredForce<3>| frc(f.f_n + f.fdot_n_s * h, f.fdot_n_s);
+        let pk = SitePacket {
+            kin: ee,
+            force: ee_f,
+        };
+        let pk2 = SitePacket {
+            kin: adv_k(&ee),
+            force: adv_f(&ee_f),
+        };
+        let a = eq60_local_required_motion(&g, &x, &xd, &lo, &lo_f, &pk);
+        let b =
+            eq60_local_required_motion(&g, &(x + xd * h), &xd, &adv_k(&lo), &adv_f(&lo_f), &pk2);
+        assert!(((b.xdot_m_s - a.xdot_m_s) / h - a.xddot_m_s2).norm() < 1e-6);
+        let pk = SitePacket {
+            kin: lo,
+            force: lo_f,
+        };
+        let pk2 = SitePacket {
+            kin: adv_k(&lo),
+            force: adv_f(&lo_f),
+        };
+        let a = eq61_remote_required_motion(&g, &x, &xd, &ee, &pk);
+        let b = eq61_remote_required_motion(&g, &(x + xd * h), &xd, &adv_k(&ee), &pk2);
+        assert!(((b.xdot_m_s - a.xdot_m_s) / h - a.xddot_m_s2).norm() < 1e-6);
+    }
+
+    #[test]
+    fn validate_rejects_epsilon_below_bound() {
+        let mut g = table2_primary();
+        g.epsilon = Vector3::repeat(-2.2);
+        assert!(matches!(
+            g.validate(),
+            Err(LawError::InvalidGain {
+                field: "epsilon",
+                ..
+            })
+        ));
+        g.epsilon = Vector3::zeros();
+        g.k_p[1] = 0.0;
+        assert!(matches!(
+            g.validate(),
+            Err(LawError::InvalidGain { field: "k_p", .. })
+        ));
+    }
+}
