@@ -578,11 +578,7 @@ impl<const N: usize> Chain<N> {
     /// Coriolis/centrifugal matrix `C(q, q̇)` of the factorization used by the regressor:
     /// `C = Σ_i J_iᵀ (Φ_i J̇_i + B_i J_i)`, `B_i = [[0, [h][ω] − [ω][h]], [0, [ω] I_O]]`, so that
     /// `C q̇` is the true velocity-product torque and `Ṁ − 2C` is skew-symmetric (eq. (5)).
-    pub fn coriolis_matrix(
-        &self,
-        fr: &ChainFrames<N>,
-        qd: &SVector<f64, N>,
-    ) -> SMatrix<f64, N, N> {
+    pub fn coriolis_matrix(&self, fr: &ChainFrames<N>, qd: &SVector<f64, N>) -> SMatrix<f64, N, N> {
         let mut c = SMatrix::<f64, N, N>::zeros();
         let zero = SVector::<f64, N>::zeros();
         let base = BaseMotion::default();
@@ -628,7 +624,8 @@ impl<const N: usize> Chain<N> {
     ) -> Result<SVector<f64, N>, ModelError> {
         let fr = self.frames(q);
         let zero = SVector::<f64, N>::zeros();
-        let bias = self.modified_rnea(&fr, qd, qd, &zero, base, true) + self.friction_torque(qd, qd);
+        let bias =
+            self.modified_rnea(&fr, qd, qd, &zero, base, true) + self.friction_torque(qd, qd);
         let m = self.mass_matrix(&fr);
         let chol = Cholesky::new(m).ok_or(ModelError::Singular {
             what: "chain mass matrix",

@@ -47,11 +47,9 @@ pub enum ModelError {
 impl fmt::Display for ModelError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            ModelError::UnknownRobot { name, allowed } => write!(
-                f,
-                "unknown robot '{name}'; allowed: {}",
-                allowed.join(", ")
-            ),
+            ModelError::UnknownRobot { name, allowed } => {
+                write!(f, "unknown robot '{name}'; allowed: {}", allowed.join(", "))
+            }
             ModelError::WrongLength {
                 robot,
                 expected,

@@ -57,7 +57,9 @@ pub use manip::{manipulability, manipulability_gradient, min_singular_value};
 pub use mecanum::MecanumParams;
 pub use pantograph::{Pantograph, PantographParams, PANTOGRAPH_PARAMS};
 pub use phantom::{Phantom, PhantomParams, PHANTOM_PARAMS};
-pub use pinv::{damped_pinv, inverse_weight, null_projector, pinv, singularity_damping, weighted_pinv};
+pub use pinv::{
+    damped_pinv, inverse_weight, null_projector, pinv, singularity_damping, weighted_pinv,
+};
 pub use regressor::ImpedanceRegressor;
 pub use report::{model_report, ModelReport, REPORT_ROBOTS};
 pub use wmm::{q_re0, Wmm, WMM_NQ, WMM_NV, WMM_PARAMS};

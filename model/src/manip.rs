@@ -39,7 +39,10 @@ pub fn manipulability_gradient<const N: usize>(
     let adj = adjugate3(&(j * j.transpose()));
     let adj_j = adj * j; // 3×N
     SVector::<f64, N>::from_fn(|i, _| {
-        let dj = chain.jacobian_partial(fr, i).fixed_rows::<3>(0).into_owned();
+        let dj = chain
+            .jacobian_partial(fr, i)
+            .fixed_rows::<3>(0)
+            .into_owned();
         2.0 * dj.component_mul(&adj_j).sum()
     })
 }
@@ -78,5 +81,9 @@ pub fn manipulability2<const N: usize>(j: &SMatrix<f64, 2, N>) -> f64 {
 
 /// Smallest singular value of a 2×N Jacobian.
 pub fn min_singular_value2<const N: usize>(j: &SMatrix<f64, 2, N>) -> f64 {
-    (j * j.transpose()).symmetric_eigenvalues().min().max(0.0).sqrt()
+    (j * j.transpose())
+        .symmetric_eigenvalues()
+        .min()
+        .max(0.0)
+        .sqrt()
 }

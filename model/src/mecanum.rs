@@ -116,8 +116,12 @@ impl MecanumParams {
     pub fn inverse_body(&self, twist: &Vector3<f64>) -> Vector4<f64> {
         let (vx, vy, w) = (twist.x, twist.y, twist.z);
         let l = self.l_sum();
-        Vector4::new(vx - vy - l * w, vx + vy + l * w, vx + vy - l * w, vx - vy + l * w)
-            / self.wheel_radius_m
+        Vector4::new(
+            vx - vy - l * w,
+            vx + vy + l * w,
+            vx + vy - l * w,
+            vx - vy + l * w,
+        ) / self.wheel_radius_m
     }
 
     /// Eq. (8)'s constraint matrix: `q̇_mp = P(q_mp) v_mp`, `P = Rot_z(φ) · body_matrix`, 3×4.

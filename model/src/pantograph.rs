@@ -77,9 +77,11 @@ impl Default for PantographParams {
 impl PantographParams {
     /// Lumped `[c1, c2, m_e]` (module docs).
     pub fn lumped(&self) -> SVector<f64, 3> {
-        let c1 = self.rotor_inertia + self.m1 * self.a1 * self.a1 / 3.0
+        let c1 = self.rotor_inertia
+            + self.m1 * self.a1 * self.a1 / 3.0
             + 0.5 * self.m2 * self.a1 * self.a1;
-        let c2 = self.rotor_inertia + self.m4 * self.a4 * self.a4 / 3.0
+        let c2 = self.rotor_inertia
+            + self.m4 * self.a4 * self.a4 / 3.0
             + 0.5 * self.m3 * self.a4 * self.a4;
         let me = 0.5 * (self.m2 + self.m3) + self.m_handle;
         SVector::<f64, 3>::new(c1, c2, me)
@@ -119,7 +121,7 @@ impl Pantograph {
         let p4 = Vector2::new(p.a4 * c5 - p.a5, p.a4 * s5);
         let dv = p4 - p2;
         let d = dv.norm();
-        if !(d > 1e-12) || d > p.a2 + p.a3 || d < (p.a2 - p.a3).abs() {
+        if !d.is_finite() || d <= 1e-12 || d > p.a2 + p.a3 || d < (p.a2 - p.a3).abs() {
             return Err(ModelError::NotAssemblable);
         }
         let b = (p.a2 * p.a2 - p.a3 * p.a3 + d * d) / (2.0 * d);

@@ -100,7 +100,8 @@ impl PhantomParams {
         let p2 = (4.0 * ibe[1] - 4.0 * ibe[2] + 4.0 * ic[1] - 4.0 * ic[2]
             + l1 * l1 * (4.0 * ma + mc))
             / 8.0;
-        let p3 = (4.0 * ia[1] - 4.0 * ia[2] + 4.0 * idf[1] - 4.0 * idf[2]
+        let p3 = (4.0 * ia[1] - 4.0 * ia[2] + 4.0 * idf[1]
+            - 4.0 * idf[2]
             - l2 * l2 * ma
             - 4.0 * l3 * l3 * mc)
             / 8.0;
@@ -114,21 +115,12 @@ impl PhantomParams {
 }
 
 /// The Phantom Premium 1.5A model.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Phantom {
     /// Physical parameters.
     pub params: PhantomParams,
     /// Joint friction (none measured; defaults to zero).
     pub friction: [Friction; 3],
-}
-
-impl Default for Phantom {
-    fn default() -> Self {
-        Self {
-            params: PhantomParams::default(),
-            friction: [Friction::default(); 3],
-        }
-    }
 }
 
 /// `M(q) = Σ_l p_l M_l(q)` for `l = 1..6`, and `∂M_l/∂q_i`.

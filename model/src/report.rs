@@ -93,7 +93,8 @@ pub fn model_report(robot: &str, q: &[f64]) -> Result<ModelReport, ModelError> {
             let p = Phantom::default();
             let qv = Vector3::from_column_slice(q);
             let j = p.jacobian(&qv);
-            let parts: [SMatrix<f64, 3, 3>; 3] = std::array::from_fn(|k| p.jacobian_partial(&qv, k));
+            let parts: [SMatrix<f64, 3, 3>; 3] =
+                std::array::from_fn(|k| p.jacobian_partial(&qv, k));
             (
                 p.position(&qv).as_slice().to_vec(),
                 rows(&j),
@@ -112,7 +113,9 @@ pub fn model_report(robot: &str, q: &[f64]) -> Result<ModelReport, ModelError> {
                 k.p3.as_slice().to_vec(),
                 rows(&k.jacobian),
                 manipulability2(&k.jacobian),
-                gradient_from_partials2(&k.jacobian, &parts).as_slice().to_vec(),
+                gradient_from_partials2(&k.jacobian, &parts)
+                    .as_slice()
+                    .to_vec(),
                 min_singular_value2(&k.jacobian),
             )
         }

@@ -20,7 +20,9 @@ fn link_inertial(l: &urdf_rs::Link) -> Inertial {
     let i = &l.inertial;
     let f = pose_frame(&i.origin);
     let t = &i.inertia;
-    let local = Matrix3::new(t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz);
+    let local = Matrix3::new(
+        t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz,
+    );
     Inertial {
         mass: i.mass.value,
         com: f.trans,

@@ -37,16 +37,7 @@ pub const WMM_ARM_MOUNT_X_M: f64 = 0.0735;
 /// The paper's initial configuration `q_re0`.
 pub fn q_re0() -> SVector<f64, 10> {
     SVector::<f64, 10>::from_column_slice(&[
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        FRAC_PI_6,
-        0.0,
-        FRAC_PI_2,
-        0.0,
-        -FRAC_PI_6,
-        0.0,
+        0.0, 0.0, 0.0, 0.0, FRAC_PI_6, 0.0, FRAC_PI_2, 0.0, -FRAC_PI_6, 0.0,
     ])
 }
 
@@ -75,7 +66,9 @@ impl Wmm {
     /// Builds the WMM from a platform, an arm chain and the arm's base-link inertial.
     pub fn new(platform: MecanumParams, arm: Chain<7>, arm_base: Inertial) -> Self {
         let mount = Frame::translation(WMM_ARM_MOUNT_X_M, 0.0, 0.0);
-        let body = platform.body_inertial().combined(&arm_base.transformed(&mount));
+        let body = platform
+            .body_inertial()
+            .combined(&arm_base.transformed(&mount));
         // Joint frames: z along world x, then world y, then world z.
         let r0 = rot_y(FRAC_PI_2);
         let r1 = rot_x(-FRAC_PI_2);
@@ -99,10 +92,8 @@ impl Wmm {
         joints[2] = jphi;
         let mut links = [Inertial::zero(); 10];
         links[2] = body;
-        for i in 0..7 {
-            joints[3 + i] = arm.joints[i];
-            links[3 + i] = arm.links[i];
-        }
+        joints[3..].copy_from_slice(&arm.joints);
+        links[3..].copy_from_slice(&arm.links);
         joints[3].origin = mount.compose(&arm.joints[0].origin);
         let mut friction = [Friction::default(); 11];
         friction[4..].copy_from_slice(&arm.friction);
@@ -200,7 +191,11 @@ impl Wmm {
         let fr = self.chain.frames(q);
         let qd = self.q_dot(q, v);
         let ju = self.chain.position_jacobian(&fr);
-        let jud = self.chain.jacobian_dot(&fr, &qd).fixed_rows::<3>(0).into_owned();
+        let jud = self
+            .chain
+            .jacobian_dot(&fr, &qd)
+            .fixed_rows::<3>(0)
+            .into_owned();
         jud * self.s_q(q[2]) + ju * self.s_q_dot(q[2], qd[2])
     }
 
@@ -342,8 +337,7 @@ impl Wmm {
         let mut vd = SVector::<f64, 11>::zeros();
         vd.fixed_rows_mut::<4>(0).copy_from(wheel_acc);
         vd.fixed_rows_mut::<7>(4).copy_from(&acc_arm);
-        let tau_w: Vector4<f64> =
-            m.fixed_view::<4, 11>(0, 0) * vd + bias.fixed_rows::<4>(0);
+        let tau_w: Vector4<f64> = m.fixed_view::<4, 11>(0, 0) * vd + bias.fixed_rows::<4>(0);
         Ok((vd, tau_w))
     }
 

@@ -12,22 +12,39 @@ use tandem_model::*;
 const H: f64 = 1e-6;
 
 fn phantom() -> Phantom {
-    let mut p = Phantom::default();
-    p.friction = [
-        Friction { viscous: 1e-3, coulomb: 2e-3 },
-        Friction { viscous: 2e-3, coulomb: 3e-3 },
-        Friction { viscous: 1.5e-3, coulomb: 1e-3 },
-    ];
-    p
+    Phantom {
+        friction: [
+            Friction {
+                viscous: 1e-3,
+                coulomb: 2e-3,
+            },
+            Friction {
+                viscous: 2e-3,
+                coulomb: 3e-3,
+            },
+            Friction {
+                viscous: 1.5e-3,
+                coulomb: 1e-3,
+            },
+        ],
+        ..Phantom::default()
+    }
 }
 
 fn panto() -> Pantograph {
-    let mut p = Pantograph::default();
-    p.friction = [
-        Friction { viscous: 2e-3, coulomb: 5e-3 },
-        Friction { viscous: 3e-3, coulomb: 4e-3 },
-    ];
-    p
+    Pantograph {
+        friction: [
+            Friction {
+                viscous: 2e-3,
+                coulomb: 5e-3,
+            },
+            Friction {
+                viscous: 3e-3,
+                coulomb: 4e-3,
+            },
+        ],
+        ..Pantograph::default()
+    }
 }
 
 /// Motor angles around the nominal "elbows out" pose (θ1 ≈ 60°, θ5 ≈ 120°).
@@ -137,7 +154,10 @@ proptest! {
 #[test]
 fn pantograph_nominal_pose_and_errors() {
     let p = Pantograph::default();
-    let t = Vector2::new(std::f64::consts::FRAC_PI_3, 2.0 * std::f64::consts::FRAC_PI_3);
+    let t = Vector2::new(
+        std::f64::consts::FRAC_PI_3,
+        2.0 * std::f64::consts::FRAC_PI_3,
+    );
     let x = p.position(&t).unwrap();
     // Symmetric pose: handle midway between the motors, above the elbows.
     assert!((x.x + p.params.a5 / 2.0).abs() < 1e-12);
@@ -147,7 +167,10 @@ fn pantograph_nominal_pose_and_errors() {
     let mut short = p;
     short.params.a2 = 0.1;
     short.params.a3 = 0.1;
-    assert_eq!(short.position(&Vector2::new(0.0, std::f64::consts::PI)), Err(ModelError::NotAssemblable));
+    assert_eq!(
+        short.position(&Vector2::new(0.0, std::f64::consts::PI)),
+        Err(ModelError::NotAssemblable)
+    );
 }
 
 #[test]

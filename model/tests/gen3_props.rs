@@ -214,7 +214,10 @@ fn flange_at_zero_configuration() {
     let c = gen3_chain();
     let fr = c.frames(&SVector::<f64, 7>::zeros());
     let flange = fr.tool_pos - fr.tool_rot.column(2) * 0.120;
-    assert!((flange - Vector3::new(0.0, -0.0246, 1.187)).norm() < 1e-3, "{flange}");
+    assert!(
+        (flange - Vector3::new(0.0, -0.0246, 1.187)).norm() < 1e-3,
+        "{flange}"
+    );
     let t = gen3_dh_flange(&SVector::<f64, 7>::zeros());
     assert!((t[(2, 3)] - 1.1873).abs() < 1e-9);
 }
@@ -227,6 +230,9 @@ fn regressor_rejects_too_small_output() {
     let mut y = SMatrix::<f64, 7, 50>::zeros();
     assert!(matches!(
         c.regressor_into(&fr, &z, &z, &z, &mut y, 0),
-        Err(ModelError::RegressorSize { needed: 84, got: 50 })
+        Err(ModelError::RegressorSize {
+            needed: 84,
+            got: 50
+        })
     ));
 }

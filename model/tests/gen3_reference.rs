@@ -35,12 +35,24 @@ fn gen3_matches_independent_reference() {
         let (q, qd, qdd) = (v7(&case.q), v7(&case.qd), v7(&case.qdd));
         let fr = c.frames(&q);
         let p = nalgebra::Vector3::from_column_slice(&case.tool_position);
-        assert!((fr.tool_pos - p).amax() < 1e-12, "case {n}: tool {} vs {p}", fr.tool_pos);
+        assert!(
+            (fr.tool_pos - p).amax() < 1e-12,
+            "case {n}: tool {} vs {p}",
+            fr.tool_pos
+        );
         let m_ref = SMatrix::<f64, 7, 7>::from_fn(|i, j| case.mass_matrix[i][j]);
         let m = c.mass_matrix(&fr);
-        assert!((m - m_ref).amax() < 1e-10, "case {n}: M differs by {}", (m - m_ref).amax());
+        assert!(
+            (m - m_ref).amax() < 1e-10,
+            "case {n}: M differs by {}",
+            (m - m_ref).amax()
+        );
         let g = c.gravity_torque(&fr);
-        assert!((g - v7(&case.gravity)).amax() < 1e-8, "case {n}: G {g} vs {:?}", case.gravity);
+        assert!(
+            (g - v7(&case.gravity)).amax() < 1e-8,
+            "case {n}: G {g} vs {:?}",
+            case.gravity
+        );
         let tau = c.rnea(&q, &qd, &qdd, &BaseMotion::default());
         assert!(
             (tau - v7(&case.tau)).amax() < 1e-7,

@@ -56,10 +56,14 @@ fn impedance_config_parsing() {
     assert_eq!(h.d, [5.0, 6.0, 7.0]);
     let bad = serde_json::from_str::<HumanImpedance<3>>(r#"{"m": 0.3, "d": [5, 6], "k": 0}"#);
     let msg = bad.unwrap_err().to_string();
-    assert!(msg.contains("'d'") && msg.contains("expected 1 or 3"), "{msg}");
+    assert!(
+        msg.contains("'d'") && msg.contains("expected 1 or 3"),
+        "{msg}"
+    );
     let neg = serde_json::from_str::<EnvironmentImpedance<3>>(r#"{"m": 0, "d": 1, "k": -5}"#);
     assert!(neg.unwrap_err().to_string().contains("'k'"));
-    let unknown = serde_json::from_str::<EnvironmentImpedance<2>>(r#"{"m": 0, "d": 1, "k": 5, "x": 1}"#);
+    let unknown =
+        serde_json::from_str::<EnvironmentImpedance<2>>(r#"{"m": 0, "d": 1, "k": 5, "x": 1}"#);
     assert!(unknown.is_err());
 }
 
@@ -71,11 +75,16 @@ fn impedance_terms_and_regressor_agree() {
     let va = SVector::<f64, 11>::from_fn(|i, _| 0.3 * (i as f64 + 1.0).cos());
     let v = SVector::<f64, 11>::from_fn(|i, _| 0.2 * (i as f64 + 2.0).sin());
     let a = SVector::<f64, 11>::from_fn(|i, _| 0.5 - 0.1 * i as f64);
-    let env = EnvironmentImpedance::<3> { m: [1.0, 2.0, 3.0], d: [10.0, 20.0, 30.0], k: [100.0, 200.0, 300.0] };
+    let env = EnvironmentImpedance::<3> {
+        m: [1.0, 2.0, 3.0],
+        d: [10.0, 20.0, 30.0],
+        k: [100.0, 200.0, 300.0],
+    };
     let j = w.j1(&q);
     let jd = w.j1_dot(&q, &va);
     let dx = Vector3::new(0.01, -0.02, 0.005);
-    let terms = env.mass_term(&j) * a + env.coriolis_term(&j, &jd) * v + env.stiffness_term(&j, &dx);
+    let terms =
+        env.mass_term(&j) * a + env.coriolis_term(&j, &jd) * v + env.stiffness_term(&j, &dx);
     let y = ImpedanceRegressor::<11, 3>::new(&j, &(jd * v), &v, &a, &dx);
     let (m, d, k) = env.diagonals();
     assert!((y.apply(&m, &d, &k) - terms).amax() < 1e-12);
@@ -108,11 +117,24 @@ fn report_for_every_robot_and_errors() {
     assert!(json.contains("\"sigma_min\""));
 
     let e = model_report("ur5", &[0.0]).unwrap_err();
-    assert_eq!(e.to_string(), "unknown robot 'ur5'; allowed: wmm, gen3, phantom, quanser");
+    assert_eq!(
+        e.to_string(),
+        "unknown robot 'ur5'; allowed: wmm, gen3, phantom, quanser"
+    );
     let e = model_report("gen3", &[0.0; 6]).unwrap_err();
-    assert_eq!(e, ModelError::WrongLength { robot: "gen3", expected: 7, got: 6 });
+    assert_eq!(
+        e,
+        ModelError::WrongLength {
+            robot: "gen3",
+            expected: 7,
+            got: 6
+        }
+    );
     assert!(e.to_string().contains("length 7"));
-    assert_eq!(model_report("phantom", &[0.0, f64::NAN, 0.0]).unwrap_err(), ModelError::NonFinite { what: "q" });
+    assert_eq!(
+        model_report("phantom", &[0.0, f64::NAN, 0.0]).unwrap_err(),
+        ModelError::NonFinite { what: "q" }
+    );
 }
 
 #[test]
@@ -123,5 +145,7 @@ fn inertial_parameters_round_trip() {
         assert!((back.com - l.com).amax() < 1e-15);
         assert!((back.inertia_com - l.inertia_com).amax() < 1e-15);
     }
-    assert!(tandem_model::regressor::inertial_from_parameters(&SVector::<f64, 10>::zeros()).is_none());
+    assert!(
+        tandem_model::regressor::inertial_from_parameters(&SVector::<f64, 10>::zeros()).is_none()
+    );
 }

@@ -190,5 +190,8 @@ fn wmm_regressor_shape() {
     assert_eq!(y.ncols(), WMM_PARAMS);
     // Gravity only: G_re = Y θ with zero motion.
     assert!(rel_err(&(y * w.parameters()), &w.gravity(&q_re0())) < 1e-12);
-    assert!(w.gravity(&q_re0()).fixed_rows::<4>(0).amax() < 1e-12, "planar base has no gravity load");
+    assert!(
+        w.gravity(&q_re0()).fixed_rows::<4>(0).amax() < 1e-12,
+        "planar base has no gravity load"
+    );
 }
