@@ -50,6 +50,9 @@ fn wmm(c: &mut Criterion) {
             (w.j1(q), w.j2(q), w.j1_dot_v(q, &v))
         })
     });
+    c.bench_function("wmm/terms(J1,J2,J1dot,M,C,G)", |b| {
+        b.iter(|| w.terms(black_box(&q), &v))
+    });
     c.bench_function("wmm/inverse_dynamics", |b| {
         b.iter(|| w.inverse_dynamics(black_box(&q), &v, &a))
     });

@@ -3,7 +3,7 @@
 //! Joint origins, link inertials and limits are the URDF numbers of Kinova's
 //! `kortex_description` (`gen3_macro.xacro`, 7-DOF), as collected in `robots.md`; the DH table
 //! is the Gen3 user guide's. `config/urdf/gen3.urdf` carries the same numbers and
-//! `urdf::gen3_from_urdf` must reproduce [`gen3_chain`] (tested).
+//! `urdf::gen3_from_urdf_str` must reproduce [`gen3_chain`] (tested).
 
 use std::f64::consts::{FRAC_PI_2, PI};
 

@@ -6,11 +6,12 @@
 //! `tests/no_alloc.rs`). Errors are [`ModelError`] values; nothing panics on input.
 //!
 //! # For the controller laws
-//! * WMM ([`Wmm`], coordinates `q_re ∈ R¹⁰`, `v_re ∈ R¹¹`): [`Wmm::j1`] (eq. (8)),
+//! * WMM ([`Wmm`], coordinates `q_re ∈ R¹⁰`, `v_re ∈ R¹¹`): [`Wmm::terms`] (all of the
+//!   following from one FK pass, [`WmmTerms`]), [`Wmm::j1`] (eq. (8)),
 //!   [`Wmm::j2`] (eq. (9)), [`Wmm::j1_dot_v`], [`Wmm::j_ma`], [`Wmm::mass_matrix`],
 //!   [`Wmm::coriolis_matrix`], [`Wmm::gravity`], [`Wmm::input_matrix`] (all eq. (11)),
 //!   [`Wmm::regressor`] / [`Wmm::parameters`] (eq. (16)).
-//! * Pseudoinverses and projectors: [`weighted_pinv`], [`damped_pinv`] (eq. (36)), [`pinv`],
+//! * Pseudoinverses and projectors: [`weighted_pinv`], [`damped_pinv`] (eq. (36)), [`pinv()`],
 //!   [`null_projector`], [`singularity_damping`] (eq. (37)).
 //! * Manipulability: [`manipulability`] (H), [`manipulability_gradient`] (eq. (35)),
 //!   [`min_singular_value`] (σ_ma of (37)).
@@ -62,4 +63,4 @@ pub use pinv::{
 };
 pub use regressor::ImpedanceRegressor;
 pub use report::{model_report, ModelReport, REPORT_ROBOTS};
-pub use wmm::{q_re0, Wmm, WMM_NQ, WMM_NV, WMM_PARAMS};
+pub use wmm::{q_re0, Wmm, WmmTerms, WMM_NQ, WMM_NV, WMM_PARAMS};

@@ -19,6 +19,13 @@ pub const PHANTOM_LUMPED: usize = 8;
 /// Regressor columns: 8 lumped + 3 viscous + 3 Coulomb.
 pub const PHANTOM_PARAMS: usize = PHANTOM_LUMPED + 6;
 
+/// Drive data (robots.md): Maxon RE25 motors, torque constant, N·m/A.
+pub const PHANTOM_MOTOR_KT: f64 = 23.4e-3;
+/// Capstan reduction of joints 1..3.
+pub const PHANTOM_CAPSTAN_RATIO: [f64; 3] = [13.3, 11.2, 11.2];
+/// Encoder counts per motor revolution.
+pub const PHANTOM_ENCODER_COUNTS: u32 = 1024;
+
 /// Physical parameters (Cavusoglu et al. 2002, robots.md). Inertias `[xx, yy, zz]` in kg·m².
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]

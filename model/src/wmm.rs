@@ -41,6 +41,30 @@ pub fn q_re0() -> SVector<f64, 10> {
     ])
 }
 
+/// Everything the robot-site laws need in one cycle, computed from one forward-kinematics pass
+/// ([`Wmm::terms`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WmmTerms {
+    /// `x_ee`, m.
+    pub x_ee: Vector3<f64>,
+    /// `x_mp = (x, y)`, m.
+    pub x_mp: Vector2<f64>,
+    /// Eq. (8): `J_1re` (3×11).
+    pub j1: SMatrix<f64, 3, 11>,
+    /// Eq. (9): `J_2re` (2×11).
+    pub j2: SMatrix<f64, 2, 11>,
+    /// `J̇_1re` along the actual `v_re`.
+    pub j1_dot: SMatrix<f64, 3, 11>,
+    /// `J̇_1re v_re`.
+    pub j1_dot_v: Vector3<f64>,
+    /// Eq. (11): `M_re`.
+    pub m: SMatrix<f64, 11, 11>,
+    /// Eq. (11): `C_re(q, v_re)`.
+    pub c: SMatrix<f64, 11, 11>,
+    /// Eq. (11): `G_re`.
+    pub g: SVector<f64, 11>,
+}
+
 /// The WMM model.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Wmm {
@@ -339,6 +363,39 @@ impl Wmm {
         vd.fixed_rows_mut::<7>(4).copy_from(&acc_arm);
         let tau_w: Vector4<f64> = m.fixed_view::<4, 11>(0, 0) * vd + bias.fixed_rows::<4>(0);
         Ok((vd, tau_w))
+    }
+
+    /// `x_ee, x_mp, J_1re, J_2re, J̇_1re, J̇_1re v, M_re, C_re, G_re` at `(q_re, v_re)` from one
+    /// forward-kinematics pass.
+    pub fn terms(&self, q: &SVector<f64, 10>, v: &SVector<f64, 11>) -> WmmTerms {
+        let fr = self.chain.frames(q);
+        let qd = self.q_dot(q, v);
+        let s = self.s_q(q[2]);
+        let sd = self.s_q_dot(q[2], qd[2]);
+        let ju = self.chain.position_jacobian(&fr);
+        let jud = self
+            .chain
+            .jacobian_dot(&fr, &qd)
+            .fixed_rows::<3>(0)
+            .into_owned();
+        let j1_dot = jud * s + ju * sd;
+        let mu = self.chain.mass_matrix(&fr);
+        let cu = self.chain.coriolis_matrix(&fr, &qd);
+        let mut m = s.transpose() * mu * s;
+        for i in 0..4 {
+            m[(i, i)] += self.platform.wheel_spin_inertia;
+        }
+        WmmTerms {
+            x_ee: fr.tool_pos,
+            x_mp: Self::mp_position(q),
+            j1: ju * s,
+            j2: self.j2(q),
+            j1_dot,
+            j1_dot_v: j1_dot * v,
+            m,
+            c: s.transpose() * (mu * sd + cu * s),
+            g: s.transpose() * self.chain.gravity_torque(&fr),
+        }
     }
 
     /// True parameter vector in the layout of [`Wmm::regressor`].

@@ -77,6 +77,7 @@ fn hot_paths_do_not_allocate() {
     let v = SVector::<f64, 11>::from_fn(|i, _| 0.2 * (i as f64).cos());
     let vd = SVector::<f64, 11>::from_fn(|i, _| 0.1 * i as f64);
     assert_no_alloc!("wmm J_1re", w.j1(&qr));
+    assert_no_alloc!("wmm terms", w.terms(&qr, &v));
     assert_no_alloc!("wmm J_2re", w.j2(&qr));
     assert_no_alloc!("wmm J̇_1re v", w.j1_dot_v(&qr, &v));
     assert_no_alloc!("wmm M_re", w.mass_matrix(&qr));

@@ -195,3 +195,19 @@ fn wmm_regressor_shape() {
         "planar base has no gravity load"
     );
 }
+
+#[test]
+fn terms_equal_the_individual_functions() {
+    let w = Wmm::default();
+    let q = q_re0() + SVector::<f64, 10>::from_fn(|i, _| 0.2 * (i as f64).sin());
+    let v = SVector::<f64, 11>::from_fn(|i, _| 0.3 * (i as f64).cos());
+    let t = w.terms(&q, &v);
+    assert_eq!(t.x_ee, w.ee_position(&q));
+    assert!((t.j1 - w.j1(&q)).amax() < 1e-15);
+    assert_eq!(t.j2, w.j2(&q));
+    assert!((t.j1_dot - w.j1_dot(&q, &v)).amax() < 1e-15);
+    assert!((t.j1_dot_v - w.j1_dot_v(&q, &v)).amax() < 1e-15);
+    assert!((t.m - w.mass_matrix(&q)).amax() < 1e-12);
+    assert!((t.c - w.coriolis_matrix(&q, &v)).amax() < 1e-12);
+    assert!((t.g - w.gravity(&q)).amax() < 1e-12);
+}
