@@ -328,8 +328,8 @@ impl fmt::Display for ConfigError {
             ),
             ConfigError::TraceNotLoaded { scope } => write!(
                 f,
-                "{}: only the trace loaded at start-up can be applied at runtime (trace files are \
-                 read at construction, never in the cycle)",
+                "{}: this trace was not loaded when the link was built; trace files are read at \
+                 construction only, so at runtime only the start-up trace can be applied",
                 Scoped(scope, "profile.path")
             ),
             ConfigError::Trace { scope, path, error } => write!(

@@ -69,6 +69,34 @@
 //! A trace file is either one delay in ms per line at the input sample rate, or CSV
 //! `time_s,delay_ms` (optional header) interpolated linearly; `#` starts a comment. See
 //! [`parse_trace`].
+//!
+//! # Jitter, correlation and order
+//!
+//! Jitter is drawn per sample (see [`jitter`]: a correlated standard-normal process mapped onto
+//! the configured distribution, so `correlation` never changes the spread). The drawn delay gives
+//! the sample's *own* release time `arrival + delay`. An order-preserving link then holds each
+//! sample behind the previous one: `release = max(own, previous release)`. So with jitter much
+//! larger than the sample period and little correlation, the delivered delay is close to the
+//! running maximum of recent draws (mean shifted up, lower tail cut, spread reduced), as on a
+//! real serial link; with strong correlation successive draws differ by less than a sample period
+//! and the hold rarely engages. Both are visible in [`LinkStats`]: `drawn_delay` (the model) and
+//! `measured_delay` (what left the link). [`Delivered`] carries `drawn_delay_ns` and the
+//! scheduled `intended_release_ns`.
+//!
+//! With `reorder.probability = p`, a selected sample keeps its own release time; it overtakes
+//! only if that is earlier than the previous release, so reordering needs jitter (or a falling
+//! delay profile): with constant delay nothing reorders (unlike netem, which sends selected
+//! packets without delay). `LinkStats::reordered` counts delivered samples that overtook.
+//!
+//! # Capacity
+//!
+//! A link's queue is allocated once: [`capacity_for`]`(max_delay_ms, input_rate_hz)` slots
+//! (samples in flight, plus 1/8 + 16 margin), doubled with duplication, where `max_delay_ms` is
+//! the larger of the configuration's worst case (largest base delay + 4·`jitter.ms`, the clip of
+//! every distribution) and the `max_delay_ms` headroom (default 1 s). Order preservation cannot
+//! grow the queue beyond that: every release is at most `arrival + max delay`. A runtime
+//! [`Link::reconfigure`] that would need more slots is refused with [`ConfigError::Capacity`];
+//! input faster than the nominal rate that fills the queue drops samples as `dropped_overflow`.
 
 pub mod config;
 pub mod jitter;
