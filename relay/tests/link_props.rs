@@ -486,3 +486,38 @@ fn stats_histograms() {
     link.reset_stats();
     assert_eq!(link.stats().delivered, 0);
 }
+
+/// Gilbert–Elliott losses come in bursts of mean length 1/p_bad_to_good (loss_in_bad = 1,
+/// loss_in_good = 0), unlike Bernoulli losses of the same rate.
+#[test]
+fn gilbert_elliott_is_bursty() {
+    let burst_len = |loss: LossConfig| {
+        let cfg = DirectionConfig {
+            loss: Some(loss),
+            ..DirectionConfig::default()
+        };
+        let mut link: Link<S> = Link::new(&cfg, RATE, 21).unwrap();
+        let (mut bursts, mut lost, mut in_burst) = (0u64, 0u64, false);
+        for k in 0..200_000u64 {
+            let dropped = matches!(link.push(k * MS, S::new(k)), PushOutcome::Dropped(_));
+            while link.pop_due(k * MS).is_some() {}
+            if dropped {
+                lost += 1;
+                if !in_burst {
+                    bursts += 1;
+                }
+            }
+            in_burst = dropped;
+        }
+        lost as f64 / bursts as f64
+    };
+    let ge = burst_len(LossConfig::GilbertElliott {
+        p_good_to_bad: 0.01,
+        p_bad_to_good: 0.2,
+        loss_in_good: 0.0,
+        loss_in_bad: 1.0,
+    });
+    assert!((ge - 5.0).abs() < 0.4, "mean burst {ge}");
+    let bern = burst_len(LossConfig::Bernoulli { p: 0.01 / 0.21 });
+    assert!(bern < 1.2, "Bernoulli mean burst {bern}");
+}
