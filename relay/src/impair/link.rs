@@ -27,7 +27,8 @@ pub trait Corruptible {
 pub enum DropCause {
     /// The loss model dropped it.
     Loss,
-    /// The rate limit dropped it (on delivery).
+    /// The rate limit dropped it. This happens on delivery, so `push` never returns it; it is
+    /// counted in `LinkStats::dropped_rate`.
     RateLimit,
     /// The queue was full.
     Overflow,
@@ -144,7 +145,7 @@ fn check_rate(input_rate_hz: f64) -> Result<(), ConfigError> {
     }
 }
 
-/// Compiles a validated configuration; `trace` is the trace it would use.
+/// Compiles a validated configuration.
 fn compile(cfg: &DirectionConfig) -> Params {
     Params {
         profile: Profile::from_config(cfg),
