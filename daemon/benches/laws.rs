@@ -7,7 +7,9 @@ use nalgebra::{SMatrix, SVector};
 use tandem_daemon::gains::Gains;
 use tandem_daemon::laws::adaptive::{AdaptiveConfig, AdaptiveInput, AdaptiveLaw, AdaptiveOutput};
 use tandem_daemon::laws::admittance::{Admittance, AdmittanceInput};
-use tandem_daemon::laws::singularity::{eq35_tertiary_velocity, eq37_damping, min_singular_value_3xn};
+use tandem_daemon::laws::singularity::{
+    eq35_tertiary_velocity, eq37_damping, min_singular_value_3xn,
+};
 use tandem_daemon::laws::task_priority::{eq30_required_joint_motion, TaskPriorityTerms};
 use tandem_daemon::laws::teleop_primary::{
     PrimaryOperatorSite, PrimaryRobotSite, TeleopSiteInput, TeleopSiteOutput,
@@ -49,8 +51,10 @@ fn bench(c: &mut Criterion) {
         })
     });
     let mut mp = SecondaryRobotSite::<2, 3>::new(sg, pg.upsilon_s_per_kg).unwrap();
-    let mut in_mp = SecondaryRobotInput::<2, 3>::default();
-    in_mp.j2_j1pinv = jac(0.3);
+    let in_mp = SecondaryRobotInput::<2, 3> {
+        j2_j1pinv: jac(0.3),
+        ..Default::default()
+    };
     let mut o_mp = TeleopSiteOutput::<2>::default();
     mp.activate(&in_mp);
     c.bench_function("eq49 MP robot site (filters + law)", |b| {
@@ -66,23 +70,29 @@ fn bench(c: &mut Criterion) {
     let (j1d, j2d) = (j1 * 0.1, j2 * 0.1);
     let w_inv = SMatrix::<f64, 11, 11>::identity();
     let sing = g.singularity_gains();
-    c.bench_function("eq30 task priority + derivative (terms, (35), (37), (30))", |b| {
-        b.iter(|| {
-            let j_ma = black_box(&j1).fixed_view::<3, 7>(0, 4).into_owned();
-            let k_d = eq37_damping(min_singular_value_3xn(&j_ma), sing.k0, sing.sigma_min);
-            let t = TaskPriorityTerms::new(black_box(&j1), &j1d, black_box(&j2), &j2d, &w_inv, k_d).unwrap();
-            let mu: SVector<f64, 11> = eq35_tertiary_velocity(sing.eta, &SVector::<f64, 7>::repeat(0.01));
-            black_box(eq30_required_joint_motion(
-                &t,
-                &SVector::repeat(0.1),
-                &SVector::repeat(0.2),
-                &SVector::repeat(0.05),
-                &SVector::repeat(0.0),
-                &mu,
-                &SVector::zeros(),
-            ))
-        })
-    });
+    c.bench_function(
+        "eq30 task priority + derivative (terms, (35), (37), (30))",
+        |b| {
+            b.iter(|| {
+                let j_ma = black_box(&j1).fixed_view::<3, 7>(0, 4).into_owned();
+                let k_d = eq37_damping(min_singular_value_3xn(&j_ma), sing.k0, sing.sigma_min);
+                let t =
+                    TaskPriorityTerms::new(black_box(&j1), &j1d, black_box(&j2), &j2d, &w_inv, k_d)
+                        .unwrap();
+                let mu: SVector<f64, 11> =
+                    eq35_tertiary_velocity(sing.eta, &SVector::<f64, 7>::repeat(0.01));
+                black_box(eq30_required_joint_motion(
+                    &t,
+                    &SVector::repeat(0.1),
+                    &SVector::repeat(0.2),
+                    &SVector::repeat(0.05),
+                    &SVector::repeat(0.0),
+                    &mu,
+                    &SVector::zeros(),
+                ))
+            })
+        },
+    );
 
     const P: usize = 40;
     let mut wmm = AdaptiveLaw::<11, P, 3>::new(AdaptiveConfig {
@@ -94,9 +104,11 @@ fn bench(c: &mut Criterion) {
         sign_gain_alpha_h: 0.0,
     })
     .unwrap();
-    let mut w_in = AdaptiveInput::<11, P, 3>::default();
-    w_in.y = jac(0.5);
-    w_in.rho = SVector::repeat(0.01);
+    let w_in = AdaptiveInput::<11, P, 3> {
+        y: jac(0.5),
+        rho: SVector::repeat(0.01),
+        ..Default::default()
+    };
     let mut w_out = AdaptiveOutput::<11, P>::default();
     wmm.activate(&w_in);
     c.bench_function("eq15/(19) adaptive WMM, 11 inputs x 40 params", |b| {

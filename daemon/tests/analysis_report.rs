@@ -113,7 +113,10 @@ fn coefficients_match_lhs_of_74_for_profile_cases() {
                         let lhs = eq74_lhs(&a.gains, &s.breve, w);
                         let q = &s.quartic;
                         let poly = q.a * w.powi(4) + q.b * w * w + q.c;
-                        assert!((lhs - poly).abs() <= 1e-9 * (1.0 + lhs.abs()), "{lhs} {poly}");
+                        assert!(
+                            (lhs - poly).abs() <= 1e-9 * (1.0 + lhs.abs()),
+                            "{lhs} {poly}"
+                        );
                     }
                 }
             }
@@ -131,12 +134,22 @@ fn mp_side_of_77_is_marginal_iff_b_nonnegative() {
         epsilon: 0.0,
         bandwidth_rad_s: 50.0,
     };
-    let zero = BreveImpedance { m: 0.0, d: 0.0, k: 0.0 };
+    let zero = BreveImpedance {
+        m: 0.0,
+        d: 0.0,
+        k: 0.0,
+    };
     let q = quartic_coefficients(&g, &zero);
     assert_eq!((q.a, q.c), (1.0, 0.0));
     assert!((q.b - 3.2 * 3.2).abs() < 1e-12);
     assert_eq!(side_verdict(&q), SideVerdict::Marginal);
-    let q = quartic_coefficients(&AxisGains { epsilon: -0.01, ..g }, &zero);
+    let q = quartic_coefficients(
+        &AxisGains {
+            epsilon: -0.01,
+            ..g
+        },
+        &zero,
+    );
     assert_eq!(side_verdict(&q), SideVerdict::Fail);
 }
 
@@ -146,19 +159,30 @@ fn report_serializes_and_renders() {
     let json = serde_json::to_string(&r).unwrap();
     assert!(json.contains("\"damping_sign\":\"negative\""));
     let text = render_text(&r);
-    assert!(text.contains("NEGATIVE") && text.contains("FAILS") && text.contains("overall: NOT OK"));
+    assert!(
+        text.contains("NEGATIVE") && text.contains("FAILS") && text.contains("overall: NOT OK")
+    );
     let text = render_text(&report("stable", &AnalysisInputs::default()));
     assert!(text.contains("overall: OK"));
 }
 
 #[test]
 fn inputs_deserialize_with_defaults_and_reject_bad_values() {
-    let i: AnalysisInputs = toml::from_str("[operator1]\nmass_kg = 0.5\ndamping_n_s_m = 8.0\nstiffness_n_m = 150.0\n").unwrap();
+    let i: AnalysisInputs =
+        toml::from_str("[operator1]\nmass_kg = 0.5\ndamping_n_s_m = 8.0\nstiffness_n_m = 150.0\n")
+            .unwrap();
     assert_eq!(i.operator1.mass_kg, 0.5);
     assert_eq!(i.operator2, Impedance::DEFAULT_OPERATOR);
     let mut bad = AnalysisInputs::default();
     bad.operator2.damping_n_s_m = -1.0;
     let e = analyze(&Gains::from_profile_name("stable").unwrap(), &bad).unwrap_err();
-    assert_eq!(e.to_string(), "analysis.operator2.damping_n_s_m = -1: must be finite and >= 0");
-    assert!(analyze(&Gains::from_profile_name("table1").unwrap(), &AnalysisInputs::default()).is_err());
+    assert_eq!(
+        e.to_string(),
+        "analysis.operator2.damping_n_s_m = -1: must be finite and >= 0"
+    );
+    assert!(analyze(
+        &Gains::from_profile_name("table1").unwrap(),
+        &AnalysisInputs::default()
+    )
+    .is_err());
 }

@@ -58,14 +58,22 @@ fn one_axis(g: &TeleopGains<3>) -> TeleopGains<1> {
     }
 }
 
-fn simulate(g: TeleopGains<1>, op: &Operator, t1_steps: usize, t2_steps: usize, t_end_s: f64) -> Outcome {
+fn simulate(
+    g: TeleopGains<1>,
+    op: &Operator,
+    t1_steps: usize,
+    t2_steps: usize,
+    t_end_s: f64,
+) -> Outcome {
     let mut local = PrimaryOperatorSite::<1>::new(g).unwrap();
     let mut remote = PrimaryRobotSite::<1>::new(g).unwrap();
     let u = g.upsilon_s_per_kg[0];
     let k_p = g.k_p[0];
     // delay lines, prefilled with the (consistent, at-rest) initial packets
-    let mut to_robot: VecDeque<SitePacket<1>> = (0..t1_steps).map(|_| SitePacket::default()).collect();
-    let mut to_operator: VecDeque<SitePacket<1>> = (0..t2_steps).map(|_| SitePacket::default()).collect();
+    let mut to_robot: VecDeque<SitePacket<1>> =
+        (0..t1_steps).map(|_| SitePacket::default()).collect();
+    let mut to_operator: VecDeque<SitePacket<1>> =
+        (0..t2_steps).map(|_| SitePacket::default()).collect();
     let (mut x_lo, mut v_lo, mut f_h) = (0.0f64, 0.0f64, 0.0f64);
     let (mut x_ee, mut v_ee) = (0.0f64, 0.0f64);
     let mut in_lo = TeleopSiteInput::<1>::default();
@@ -131,13 +139,30 @@ fn simulate(g: TeleopGains<1>, op: &Operator, t1_steps: usize, t2_steps: usize, 
 }
 
 fn profile(name: &str) -> TeleopGains<1> {
-    one_axis(&Gains::from_profile_name(name).unwrap().primary_gains().unwrap())
+    one_axis(
+        &Gains::from_profile_name(name)
+            .unwrap()
+            .primary_gains()
+            .unwrap(),
+    )
 }
 
 const OPERATORS: [Operator; 3] = [
-    Operator { m: 0.3, d: 5.0, k: 100.0 },
-    Operator { m: 0.3, d: 10.0, k: 200.0 },
-    Operator { m: 0.3, d: 20.0, k: 300.0 },
+    Operator {
+        m: 0.3,
+        d: 5.0,
+        k: 100.0,
+    },
+    Operator {
+        m: 0.3,
+        d: 10.0,
+        k: 200.0,
+    },
+    Operator {
+        m: 0.3,
+        d: 20.0,
+        k: 300.0,
+    },
 ];
 
 #[test]
@@ -167,7 +192,11 @@ fn literal_table2_epsilon_diverges_with_realistic_operator() {
                 "table2 d_h={} T1={t1}ms T2={t2}ms: diverged at {:?} s (max|x| {:.3e} m)",
                 op.d, r.diverged_at_s, r.max_abs_x_m
             );
-            assert!(r.diverged_at_s.is_some(), "expected divergence, d_h = {}", op.d);
+            assert!(
+                r.diverged_at_s.is_some(),
+                "expected divergence, d_h = {}",
+                op.d
+            );
         }
     }
 }
@@ -176,7 +205,11 @@ fn literal_table2_epsilon_diverges_with_realistic_operator() {
 /// common mode is damped again: the instability is the operator-damping deficit, not the delay.
 #[test]
 fn literal_table2_needs_operator_damping_above_55() {
-    let op = Operator { m: 0.3, d: 80.0, k: 200.0 };
+    let op = Operator {
+        m: 0.3,
+        d: 80.0,
+        k: 200.0,
+    };
     let r = simulate(profile("table2"), &op, 0, 0, 20.0);
     println!(
         "table2 d_h=80 no delay: diverged {:?}, late err {:.2e}",

@@ -3,8 +3,10 @@
 
 use nalgebra::{SMatrix, SVector};
 use proptest::prelude::*;
-use tandem_daemon::laws::task_priority::{eq29_joint_velocity, eq30_required_joint_motion, TaskPriorityTerms};
 use tandem_daemon::laws::singularity::{eq37_damping, min_singular_value_3xn};
+use tandem_daemon::laws::task_priority::{
+    eq29_joint_velocity, eq30_required_joint_motion, TaskPriorityTerms,
+};
 
 type J1 = SMatrix<f64, 3, 11>;
 type J2 = SMatrix<f64, 2, 11>;

@@ -153,7 +153,7 @@ pub enum SideVerdict {
 
 /// Verdict from the closed form.
 pub fn side_verdict(q: &Quartic) -> SideVerdict {
-    if !(q.a > 0.0) || q.c < 0.0 {
+    if q.a.is_nan() || q.a <= 0.0 || q.c < 0.0 {
         return SideVerdict::Fail;
     }
     if q.c > 0.0 {

@@ -272,7 +272,7 @@ pub struct PrimaryRobotSite<const N: usize> {
 }
 
 macro_rules! impl_site_law {
-    ($ty:ident, $compute:expr) => {
+    ($ty:ident, $compute:ident) => {
         impl<const N: usize> $ty<N> {
             /// A law with validated gains, inactive until `activate`.
             pub fn new(gains: TeleopGains<N>) -> Result<Self, LawError> {
@@ -317,8 +317,7 @@ macro_rules! impl_site_law {
                 let m = &input.own;
                 // 1. outputs from the previous filter states and the current raw measurement
                 let (kin, force) = self.filters.read(&m.x_m, &m.xdot_m_s, &m.f_n);
-                let compute = $compute;
-                out.required = compute(&self.gains, m, &kin, &force, &input.remote);
+                out.required = $compute(&self.gains, m, &kin, &force, &input.remote);
                 out.force = force;
                 out.packet = SitePacket { kin, force };
                 // 2. then advance the filters over this cycle
@@ -334,27 +333,28 @@ macro_rules! impl_site_law {
     };
 }
 
-impl_site_law!(
-    PrimaryOperatorSite,
-    |g: &TeleopGains<N>,
-     m: &PointMeasurement<N>,
-     kin: &FilteredKinematics<N>,
-     force: &FilteredForce<N>,
-     remote: &SitePacket<N>| {
-        eq60_local_required_motion(g, &m.x_m, &m.xdot_m_s, kin, force, remote)
-    }
-);
+fn operator_site_motion<const N: usize>(
+    g: &TeleopGains<N>,
+    m: &PointMeasurement<N>,
+    kin: &FilteredKinematics<N>,
+    force: &FilteredForce<N>,
+    remote: &SitePacket<N>,
+) -> RequiredMotion<N> {
+    eq60_local_required_motion(g, &m.x_m, &m.xdot_m_s, kin, force, remote)
+}
 
-impl_site_law!(
-    PrimaryRobotSite,
-    |g: &TeleopGains<N>,
-     m: &PointMeasurement<N>,
-     kin: &FilteredKinematics<N>,
-     _force: &FilteredForce<N>,
-     remote: &SitePacket<N>| {
-        eq61_remote_required_motion(g, &m.x_m, &m.xdot_m_s, kin, remote)
-    }
-);
+fn robot_site_motion<const N: usize>(
+    g: &TeleopGains<N>,
+    m: &PointMeasurement<N>,
+    kin: &FilteredKinematics<N>,
+    _force: &FilteredForce<N>,
+    remote: &SitePacket<N>,
+) -> RequiredMotion<N> {
+    eq61_remote_required_motion(g, &m.x_m, &m.xdot_m_s, kin, remote)
+}
+
+impl_site_law!(PrimaryOperatorSite, operator_site_motion);
+impl_site_law!(PrimaryRobotSite, robot_site_motion);
 
 #[cfg(test)]
 mod tests {
