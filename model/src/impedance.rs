@@ -1,6 +1,12 @@
 //! Per-axis (diagonal) impedance models: the human arm, eq. (1), and the environment, eq. (7),
 //! plus the terms they add to the combined models (6) and (12).
 //!
+//! Note on the paper's claim after (12) that property (5) survives in the combined models: with
+//! `𝓜 = M + JᵀM_*J` and `𝓒 = C + Jᵀ(M_*J̇ + D_*J)`, `𝓜̇ − 2𝓒 = (Ṁ − 2C) + (J̇ᵀM_*J − JᵀM_*J̇)
+//! − 2JᵀD_*J`: skew-symmetric only when the damping is zero. In general
+//! `xᵀ(𝓜̇ − 2𝓒)x = −2 (Jx)ᵀ D_* (Jx) ≤ 0`, which is all the Lyapunov argument (22)–(23) needs
+//! (tested in `tests/misc.rs`).
+//!
 //! Config accepts each of `m`, `d`, `k` either as one number (isotropic, as Table II lists
 //! scalar gains) or as a list of exactly `D` numbers; anything else is refused with a message
 //! naming the field.

@@ -49,13 +49,13 @@ fn gen3_matches_independent_reference() {
         );
         let g = c.gravity_torque(&fr);
         assert!(
-            (g - v7(&case.gravity)).amax() < 1e-8,
+            (g - v7(&case.gravity)).amax() < 1e-9,
             "case {n}: G {g} vs {:?}",
             case.gravity
         );
         let tau = c.rnea(&q, &qd, &qdd, &BaseMotion::default());
         assert!(
-            (tau - v7(&case.tau)).amax() < 1e-7,
+            (tau - v7(&case.tau)).amax() < 1e-9,
             "case {n}: tau differs by {}",
             (tau - v7(&case.tau)).amax()
         );

@@ -149,3 +149,28 @@ fn inertial_parameters_round_trip() {
         tandem_model::regressor::inertial_from_parameters(&SVector::<f64, 10>::zeros()).is_none()
     );
 }
+
+#[test]
+fn combined_model_property_5_holds_up_to_damping() {
+    // Eq. (12): 𝓜̇ − 2𝓒 = skew − 2 Jᵀ D_e J.
+    let w = Wmm::default();
+    let env = EnvironmentImpedance::<3> {
+        m: [1.0, 2.0, 3.0],
+        d: [10.0, 20.0, 30.0],
+        k: [100.0, 0.0, 50.0],
+    };
+    let q = q_re0() + SVector::<f64, 10>::from_fn(|i, _| 0.15 * (2.0 * i as f64).cos());
+    let v = SVector::<f64, 11>::from_fn(|i, _| 0.4 * (i as f64 + 0.5).sin());
+    let mc = |q: &SVector<f64, 10>| w.mass_matrix(q) + env.mass_term(&w.j1(q));
+    let qd = w.q_dot(&q, &v);
+    let h = 1e-6;
+    let mdot = (mc(&(q + qd * h)) - mc(&(q - qd * h))) / (2.0 * h);
+    let j = w.j1(&q);
+    let cc = w.coriolis_matrix(&q, &v) + env.coriolis_term(&j, &w.j1_dot(&q, &v));
+    let s = mdot - cc * 2.0;
+    let sym = (s + s.transpose()) * 0.5;
+    let d = SMatrix::<f64, 3, 3>::from_diagonal(&Vector3::from_column_slice(&env.d));
+    let expect = -(j.transpose() * d * j) * 2.0;
+    assert!((sym - expect).amax() < 1e-6, "{}", (sym - expect).amax());
+    assert!(expect.amax() > 1.0, "damping term is not negligible here");
+}
