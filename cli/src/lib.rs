@@ -1,1 +1,9 @@
+//! The `tandem` operator CLI as a library, so tests drive the same code as the binary.
 
+pub mod check;
+pub mod control;
+pub mod status;
+pub mod up;
+
+/// The embedded default deployment: door opening with T1 = 50 ms, T2 = 70 ms.
+pub const DEFAULT_DEPLOYMENT: &str = include_str!("../../config/door-opening-delay.toml");

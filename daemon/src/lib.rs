@@ -1,5 +1,12 @@
 //! tandemd: the real-time control daemon (one instance per site).
+//!
+//! [`site`] is the runtime of each site (ports, watchdogs, lifecycle, conditioning);
+//! [`controller`] the interface a control scheme implements per site; [`laws`] the seed-000
+//! equations; [`gains`] the named gain profiles; [`analysis`] the delay-stability analyzer.
 
 pub mod analysis;
+pub mod config;
+pub mod controller;
 pub mod gains;
 pub mod laws;
+pub mod site;

@@ -13,3 +13,4 @@ pub use impair::{
     LossConfig, ProbabilityConfig, ProfileConfig, PushOutcome, QueueFull, RelayConfig, Trace,
     TraceError, TraceErrorKind,
 };
+pub mod run;

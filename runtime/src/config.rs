@@ -20,8 +20,16 @@ pub struct ConfigError {
 }
 
 impl ConfigError {
-    pub fn new(field: impl Into<String>, value: impl Into<String>, allowed: impl Into<String>) -> Self {
-        Self { field: field.into(), value: value.into(), allowed: allowed.into() }
+    pub fn new(
+        field: impl Into<String>,
+        value: impl Into<String>,
+        allowed: impl Into<String>,
+    ) -> Self {
+        Self {
+            field: field.into(),
+            value: value.into(),
+            allowed: allowed.into(),
+        }
     }
 }
 
@@ -64,7 +72,12 @@ pub struct RtConfig {
 
 impl Default for RtConfig {
     fn default() -> Self {
-        Self { mode: RtMode::Off, priority: 80, cpus: Vec::new(), lock_memory: true }
+        Self {
+            mode: RtMode::Off,
+            priority: 80,
+            cpus: Vec::new(),
+            lock_memory: true,
+        }
     }
 }
 
@@ -84,7 +97,12 @@ pub struct WatchdogConfig {
 
 impl Default for WatchdogConfig {
     fn default() -> Self {
-        Self { device_timeout_ms: 3.0, plant_timeout_ms: 3.0, teleop_margin_ms: 50.0, command_timeout_ms: 5.0 }
+        Self {
+            device_timeout_ms: 3.0,
+            plant_timeout_ms: 3.0,
+            teleop_margin_ms: 50.0,
+            command_timeout_ms: 5.0,
+        }
     }
 }
 
@@ -160,20 +178,38 @@ impl DeploymentConfig {
 
     /// Reads, parses and validates a file.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ConfigError::new("file", path.display().to_string(), format!("cannot read: {e}")))?;
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            ConfigError::new(
+                "file",
+                path.display().to_string(),
+                format!("cannot read: {e}"),
+            )
+        })?;
         Self::from_toml(&text)
     }
 
     /// Checks the shared sections.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        tandem_ipc::DeploymentName::new(&self.name)
-            .map_err(|_| ConfigError::new("name", format!("{:?}", self.name), "1–48 characters of [a-z0-9_-]"))?;
+        tandem_ipc::DeploymentName::new(&self.name).map_err(|_| {
+            ConfigError::new(
+                "name",
+                format!("{:?}", self.name),
+                "1–48 characters of [a-z0-9_-]",
+            )
+        })?;
         if !(self.rate_hz.is_finite() && (10.0..=10_000.0).contains(&self.rate_hz)) {
-            return Err(ConfigError::new("rate_hz", self.rate_hz.to_string(), "a rate in [10, 10000] Hz"));
+            return Err(ConfigError::new(
+                "rate_hz",
+                self.rate_hz.to_string(),
+                "a rate in [10, 10000] Hz",
+            ));
         }
         if !(1..=99).contains(&self.rt.priority) {
-            return Err(ConfigError::new("rt.priority", self.rt.priority.to_string(), "1–99 (SCHED_FIFO)"));
+            return Err(ConfigError::new(
+                "rt.priority",
+                self.rt.priority.to_string(),
+                "1–99 (SCHED_FIFO)",
+            ));
         }
         let w = &self.watchdog;
         for (field, v) in [
@@ -183,30 +219,58 @@ impl DeploymentConfig {
             ("watchdog.command_timeout_ms", w.command_timeout_ms),
         ] {
             if !(v.is_finite() && v > 0.0 && v <= 60_000.0) {
-                return Err(ConfigError::new(field, v.to_string(), "a time in (0, 60000] ms"));
+                return Err(ConfigError::new(
+                    field,
+                    v.to_string(),
+                    "a time in (0, 60000] ms",
+                ));
             }
         }
         let mut tasks = Vec::new();
         for (i, d) in self.devices.iter().enumerate() {
             let p = |f: &str| format!("device[{i}].{f}");
             if !tandem_ipc::names::is_component_name(&d.name) {
-                return Err(ConfigError::new(p("name"), format!("{:?}", d.name), "1–31 characters of [a-z0-9_-]"));
+                return Err(ConfigError::new(
+                    p("name"),
+                    format!("{:?}", d.name),
+                    "1–31 characters of [a-z0-9_-]",
+                ));
             }
             if self.devices[..i].iter().any(|o| o.name == d.name) {
-                return Err(ConfigError::new(p("name"), format!("{:?}", d.name), "a name not used by another device"));
+                return Err(ConfigError::new(
+                    p("name"),
+                    format!("{:?}", d.name),
+                    "a name not used by another device",
+                ));
             }
             if !DEVICE_MODELS.contains(&d.model.as_str()) {
-                return Err(ConfigError::new(p("model"), format!("{:?}", d.model), format!("one of {DEVICE_MODELS:?}")));
+                return Err(ConfigError::new(
+                    p("model"),
+                    format!("{:?}", d.model),
+                    format!("one of {DEVICE_MODELS:?}"),
+                ));
             }
             if !DEVICE_TASKS.contains(&d.task.as_str()) {
-                return Err(ConfigError::new(p("task"), format!("{:?}", d.task), format!("one of {DEVICE_TASKS:?}")));
+                return Err(ConfigError::new(
+                    p("task"),
+                    format!("{:?}", d.task),
+                    format!("one of {DEVICE_TASKS:?}"),
+                ));
             }
             if tasks.contains(&d.task) {
-                return Err(ConfigError::new(p("task"), format!("{:?}", d.task), "each task is commanded by one device"));
+                return Err(ConfigError::new(
+                    p("task"),
+                    format!("{:?}", d.task),
+                    "each task is commanded by one device",
+                ));
             }
             tasks.push(d.task.clone());
             if d.driver != "sim" && !d.driver.ends_with(".so") {
-                return Err(ConfigError::new(p("driver"), format!("{:?}", d.driver), "\"sim\" or a path to a driver .so"));
+                return Err(ConfigError::new(
+                    p("driver"),
+                    format!("{:?}", d.driver),
+                    "\"sim\" or a path to a driver .so",
+                ));
             }
         }
         Ok(())
@@ -234,7 +298,10 @@ pub fn parse_error(e: &toml::de::Error) -> ConfigError {
 }
 
 /// Reads an optional typed section of a raw table, naming the path on error.
-pub fn section<T: serde::de::DeserializeOwned + Default>(table: &toml::Table, path: &str) -> Result<T, ConfigError> {
+pub fn section<T: serde::de::DeserializeOwned + Default>(
+    table: &toml::Table,
+    path: &str,
+) -> Result<T, ConfigError> {
     if table.is_empty() {
         return Ok(T::default());
     }
@@ -269,16 +336,24 @@ task = "secondary"
 
     #[test]
     fn errors_name_field_value_and_allowed() {
-        let e = DeploymentConfig::from_toml(&OK.replace("model = \"quanser\"", "model = \"falcon\"")).unwrap_err();
+        let e =
+            DeploymentConfig::from_toml(&OK.replace("model = \"quanser\"", "model = \"falcon\""))
+                .unwrap_err();
         assert_eq!(e.field, "device[1].model");
-        assert!(e.value.contains("falcon") && e.allowed.contains("phantom"), "{e}");
+        assert!(
+            e.value.contains("falcon") && e.allowed.contains("phantom"),
+            "{e}"
+        );
         let e = DeploymentConfig::from_toml(&format!("rate_hz = -3.0\n{OK}")).unwrap_err();
         assert_eq!(e.field, "rate_hz");
         let e = DeploymentConfig::from_toml(&format!("bogus = 1\n{OK}")).unwrap_err();
         assert!(e.allowed.contains("bogus"), "{e}");
-        let e = DeploymentConfig::from_toml(&OK.replace("name = \"t\"", "name = \"Bad Name\"")).unwrap_err();
+        let e = DeploymentConfig::from_toml(&OK.replace("name = \"t\"", "name = \"Bad Name\""))
+            .unwrap_err();
         assert_eq!(e.field, "name");
-        let e = DeploymentConfig::from_toml(&OK.replace("task = \"secondary\"", "task = \"primary\"")).unwrap_err();
+        let e =
+            DeploymentConfig::from_toml(&OK.replace("task = \"secondary\"", "task = \"primary\""))
+                .unwrap_err();
         assert_eq!(e.field, "device[1].task");
     }
 

@@ -41,19 +41,38 @@ pub struct LoopOutcome {
     pub signalled: bool,
 }
 
-/// Runs `step` every period until it returns [`LoopControl::Stop`], `max_cycles` is reached, or a
-/// stop signal arrives. `between` runs outside the timed, allocation-checked part of each cycle
-/// every `between_every` cycles (status publication, reload checks); it must not block.
-pub fn run_loop<C: Clock>(
+/// A process's work, driven by [`run_loop`]: the runtime owns the loop, the task its logic.
+pub trait CycleTask {
+    /// One cycle's work. Timed and allocation-checked: no allocation, no blocking, no I/O, no
+    /// logging.
+    fn step(&mut self, cycle: &Cycle, metrics: &mut LoopMetrics) -> LoopControl;
+    /// Housekeeping outside the checked part, every [`CycleTask::housekeeping_every`] cycles
+    /// (status publication, reload checks). Must not block.
+    fn housekeeping(
+        &mut self,
+        _cycle: &Cycle,
+        _metrics: &mut LoopMetrics,
+        _overruns: u64,
+    ) -> LoopControl {
+        LoopControl::Continue
+    }
+    /// Cycles between housekeeping calls (100 = 10 Hz at 1 kHz).
+    fn housekeeping_every(&self) -> u64 {
+        100
+    }
+}
+
+/// Runs `task` every period until it returns [`LoopControl::Stop`], `max_cycles` is reached, or a
+/// stop signal arrives (checked at every cycle boundary).
+pub fn run_loop<C: Clock, T: CycleTask>(
     clock: &mut C,
     pacer: &mut Pacer,
     metrics: &mut LoopMetrics,
     signals: &Signals,
     max_cycles: Option<u64>,
-    mut step: impl FnMut(&Cycle, &mut LoopMetrics) -> LoopControl,
-    between_every: u64,
-    mut between: impl FnMut(&Cycle, &mut LoopMetrics, u64) -> LoopControl,
+    task: &mut T,
 ) -> LoopOutcome {
+    let every = task.housekeeping_every();
     let mut allocs_at_warmup = None;
     let mut signalled = false;
     let mut index = 0u64;
@@ -65,14 +84,24 @@ pub fn run_loop<C: Clock>(
         if max_cycles.is_some_and(|m| index >= m) {
             break;
         }
-        let Tick { now_ns, deadline_ns, dt_s, skipped } = pacer.wait(clock);
+        let Tick {
+            now_ns,
+            deadline_ns,
+            dt_s,
+            skipped,
+        } = pacer.wait(clock);
         metrics.record_period_error(now_ns.saturating_sub(deadline_ns));
-        let cycle = Cycle { index, now_ns, dt_s, skipped };
+        let cycle = Cycle {
+            index,
+            now_ns,
+            dt_s,
+            skipped,
+        };
         if index == WARMUP_CYCLES {
             allocs_at_warmup = Some(alloc::in_cycle_allocations());
         }
         alloc::set_in_cycle(true);
-        let ctl = step(&cycle, metrics);
+        let ctl = task.step(&cycle, metrics);
         alloc::set_in_cycle(false);
         metrics.record_compute(clock.now_ns().saturating_sub(now_ns));
         metrics.cycles += 1;
@@ -80,13 +109,18 @@ pub fn run_loop<C: Clock>(
         if ctl == LoopControl::Stop {
             break;
         }
-        if between_every > 0
-            && index % between_every == 0
-            && between(&cycle, metrics, pacer.overruns) == LoopControl::Stop
+        if every > 0
+            && index % every == 0
+            && task.housekeeping(&cycle, metrics, pacer.overruns) == LoopControl::Stop
         {
             break;
         }
     }
     let cycle_allocations = allocs_at_warmup.map_or(0, |a| alloc::in_cycle_allocations() - a);
-    LoopOutcome { cycles: index, overruns: pacer.overruns, cycle_allocations, signalled }
+    LoopOutcome {
+        cycles: index,
+        overruns: pacer.overruns,
+        cycle_allocations,
+        signalled,
+    }
 }

@@ -16,11 +16,12 @@ pub mod pacer;
 pub mod ports;
 pub mod rt;
 pub mod signals;
+pub mod status;
 pub mod summary;
 
 pub use clock::{Clock, WallClock};
 pub use config::{ConfigError, DeploymentConfig};
-pub use cycle::{run_loop, Cycle, LoopControl};
+pub use cycle::{run_loop, Cycle, CycleTask, LoopControl};
 pub use metrics::LoopMetrics;
 pub use pacer::Pacer;
 pub use summary::ProcessSummary;

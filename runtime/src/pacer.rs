@@ -34,7 +34,12 @@ impl Pacer {
     /// A pacer whose first deadline is one period after `start_ns`.
     pub fn new(period_ns: u64, start_ns: u64) -> Self {
         let period_ns = period_ns.max(1);
-        Self { period_ns, next_deadline_ns: start_ns + period_ns, last_wake_ns: None, overruns: 0 }
+        Self {
+            period_ns,
+            next_deadline_ns: start_ns + period_ns,
+            last_wake_ns: None,
+            overruns: 0,
+        }
     }
     pub fn period_ns(&self) -> u64 {
         self.period_ns
@@ -58,7 +63,12 @@ impl Pacer {
             None => self.period_ns as f64 * 1e-9,
         };
         self.last_wake_ns = Some(now);
-        Tick { now_ns: now, deadline_ns: deadline, dt_s, skipped }
+        Tick {
+            now_ns: now,
+            deadline_ns: deadline,
+            dt_s,
+            skipped,
+        }
     }
 }
 

@@ -52,7 +52,10 @@ impl core::fmt::Display for PortError {
 impl std::error::Error for PortError {}
 
 fn err(what: impl Debug, service: &ServiceName) -> PortError {
-    PortError { what: format!("{what:?}"), service: service.as_str().to_owned() }
+    PortError {
+        what: format!("{what:?}"),
+        service: service.as_str().to_owned(),
+    }
 }
 
 /// One process's iceoryx2 node and the deployment's names.
@@ -65,20 +68,35 @@ impl Ports {
     /// Creates the process's node (signal handling left to tandem) and removes resources of dead
     /// nodes of this deployment, so a restarted process comes back without manual clean-up.
     pub fn open(deployment: &str, process: &str) -> Result<Self, PortError> {
-        let dep = DeploymentName::new(deployment)
-            .map_err(|e| PortError { what: e.to_string(), service: String::new() })?;
+        let dep = DeploymentName::new(deployment).map_err(|e| PortError {
+            what: e.to_string(),
+            service: String::new(),
+        })?;
         let names = ServiceNames::new(dep);
-        let config = names.iceoryx_config().map_err(|e| PortError { what: e.to_string(), service: String::new() })?;
-        let node_name = names.node_name(process).map_err(|e| PortError { what: e.to_string(), service: String::new() })?;
+        let config = names.iceoryx_config().map_err(|e| PortError {
+            what: e.to_string(),
+            service: String::new(),
+        })?;
+        let node_name = names.node_name(process).map_err(|e| PortError {
+            what: e.to_string(),
+            service: String::new(),
+        })?;
         let node = NodeBuilder::new()
             .name(&node_name)
             .config(&config)
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<Svc>()
-            .map_err(|e| PortError { what: format!("node: {e:?}"), service: node_name.to_string() })?;
+            .map_err(|e| PortError {
+                what: format!("node: {e:?}"),
+                service: node_name.to_string(),
+            })?;
         let cleaned = node.try_cleanup_dead_nodes();
         if cleaned.cleanups > 0 || cleaned.failed_cleanups > 0 {
-            tracing::info!(cleanups = cleaned.cleanups, failed = cleaned.failed_cleanups, "removed dead nodes");
+            tracing::info!(
+                cleanups = cleaned.cleanups,
+                failed = cleaned.failed_cleanups,
+                "removed dead nodes"
+            );
         }
         Ok(Self { node, names })
     }
@@ -115,7 +133,10 @@ impl Ports {
         name: &ServiceName,
         kind: ChannelKind,
     ) -> Result<Pub<T>, PortError> {
-        self.service::<T>(name, kind)?.publisher_builder().create().map_err(|e| err(e, name))
+        self.service::<T>(name, kind)?
+            .publisher_builder()
+            .create()
+            .map_err(|e| err(e, name))
     }
 
     /// A subscriber on `name`.
@@ -124,7 +145,10 @@ impl Ports {
         name: &ServiceName,
         kind: ChannelKind,
     ) -> Result<Sub<T>, PortError> {
-        self.service::<T>(name, kind)?.subscriber_builder().create().map_err(|e| err(e, name))
+        self.service::<T>(name, kind)?
+            .subscriber_builder()
+            .create()
+            .map_err(|e| err(e, name))
     }
 }
 

@@ -32,7 +32,9 @@ impl core::fmt::Display for RtError {
 impl std::error::Error for RtError {}
 
 fn set_fifo(priority: u8) -> Result<(), String> {
-    let param = libc::sched_param { sched_priority: i32::from(priority) };
+    let param = libc::sched_param {
+        sched_priority: i32::from(priority),
+    };
     // SAFETY: valid sched_param; 0 = calling thread.
     let rc = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) };
     if rc == 0 {
@@ -58,13 +60,19 @@ fn set_affinity(cpus: &[usize]) -> Result<(), String> {
         if libc::sched_setaffinity(0, core::mem::size_of::<libc::cpu_set_t>(), &set) == 0 {
             Ok(())
         } else {
-            Err(format!("CPU affinity {cpus:?} refused ({})", std::io::Error::last_os_error()))
+            Err(format!(
+                "CPU affinity {cpus:?} refused ({})",
+                std::io::Error::last_os_error()
+            ))
         }
     }
 }
 
 fn memlock_limit() -> Option<u64> {
-    let mut r = libc::rlimit { rlim_cur: 0, rlim_max: 0 };
+    let mut r = libc::rlimit {
+        rlim_cur: 0,
+        rlim_max: 0,
+    };
     // SAFETY: valid pointer.
     if unsafe { libc::getrlimit(libc::RLIMIT_MEMLOCK, &mut r) } != 0 {
         return Some(0);

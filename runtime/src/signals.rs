@@ -14,7 +14,10 @@ pub struct Signals {
 impl Signals {
     /// Registers SIGTERM, SIGINT (stop) and SIGHUP (reload).
     pub fn install() -> std::io::Result<Self> {
-        let s = Self { stop: Arc::new(AtomicBool::new(false)), reload: Arc::new(AtomicBool::new(false)) };
+        let s = Self {
+            stop: Arc::new(AtomicBool::new(false)),
+            reload: Arc::new(AtomicBool::new(false)),
+        };
         signal_hook::flag::register(signal_hook::consts::SIGTERM, Arc::clone(&s.stop))?;
         signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&s.stop))?;
         signal_hook::flag::register(signal_hook::consts::SIGHUP, Arc::clone(&s.reload))?;
@@ -22,7 +25,10 @@ impl Signals {
     }
     /// Flags not connected to any signal (tests, embedded use).
     pub fn detached() -> Self {
-        Self { stop: Arc::new(AtomicBool::new(false)), reload: Arc::new(AtomicBool::new(false)) }
+        Self {
+            stop: Arc::new(AtomicBool::new(false)),
+            reload: Arc::new(AtomicBool::new(false)),
+        }
     }
     pub fn stop_requested(&self) -> bool {
         self.stop.load(Ordering::Relaxed)

@@ -39,11 +39,39 @@ pub struct PercentilesDe {
 
 impl From<Percentiles> for PercentilesDe {
     fn from(p: Percentiles) -> Self {
-        Self { p50_ns: p.p50_ns, p99_ns: p.p99_ns, p999_ns: p.p999_ns, max_ns: p.max_ns, count: p.count }
+        Self {
+            p50_ns: p.p50_ns,
+            p99_ns: p.p99_ns,
+            p999_ns: p.p999_ns,
+            max_ns: p.max_ns,
+            count: p.count,
+        }
     }
 }
 
 impl ProcessSummary {
+    /// The summary of a finished loop.
+    pub fn from_loop(
+        process: &str,
+        outcome: &crate::cycle::LoopOutcome,
+        metrics: &crate::metrics::LoopMetrics,
+        duration_s: f64,
+    ) -> Self {
+        Self {
+            process: process.to_owned(),
+            cycles: outcome.cycles,
+            overruns: outcome.overruns,
+            samples_received: metrics.samples_received,
+            samples_rejected: metrics.samples_rejected,
+            watchdog_trips: metrics.watchdog_trips,
+            cycle_allocations: outcome.cycle_allocations,
+            period_error_ns: metrics.period_error().into(),
+            compute_ns: metrics.compute().into(),
+            input_age_ns: metrics.input_age().into(),
+            duration_s,
+            extra: Default::default(),
+        }
+    }
     /// Prints the summary line on stdout.
     pub fn print(&self) {
         match serde_json::to_string(self) {

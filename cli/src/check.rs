@@ -1,0 +1,83 @@
+//! `tandem check CONFIG`: validate a deployment without running it, and report the
+//! delay-stability analysis of its controller gains.
+
+use serde::Serialize;
+use std::path::Path;
+use tandem_daemon::analysis::{analyze, render_text, StabilityReport};
+use tandem_daemon::config::ControllerConfig;
+use tandem_relay::RelayConfig;
+use tandem_runtime::config::section;
+use tandem_runtime::DeploymentConfig;
+
+/// What `tandem check` prints.
+#[derive(Debug, Serialize)]
+pub struct CheckReport {
+    pub deployment: String,
+    pub valid: bool,
+    pub law: String,
+    pub profile: String,
+    pub devices: Vec<String>,
+    pub t1_ms: f64,
+    pub t2_ms: f64,
+    pub stability: Option<StabilityReport>,
+}
+
+/// Validates the sections other processes own (relay, controller). Returns the first error,
+/// naming the field.
+pub fn validate_sections(
+    dep: &DeploymentConfig,
+    path: Option<&Path>,
+) -> Result<(RelayConfig, ControllerConfig, tandem_daemon::gains::Gains), String> {
+    let relay: RelayConfig = section(&dep.relay, "relay").map_err(|e| e.to_string())?;
+    relay.validate().map_err(|e| e.to_string())?;
+    let (ctl, gains) = ControllerConfig::from_deployment(dep, path.and_then(Path::parent))
+        .map_err(|e| e.to_string())?;
+    Ok((relay, ctl, gains))
+}
+
+/// Loads and checks a deployment file (or the embedded default).
+pub fn check(path: Option<&Path>) -> Result<CheckReport, String> {
+    let text = match path {
+        Some(p) => std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?,
+        None => crate::DEFAULT_DEPLOYMENT.to_owned(),
+    };
+    let dep = DeploymentConfig::from_toml(&text).map_err(|e| e.to_string())?;
+    let (relay, ctl, gains) = validate_sections(&dep, path)?;
+    let stability = if gains.primary.is_some() || gains.secondary.is_some() {
+        Some(analyze(&gains, &ctl.analysis).map_err(|e| e.to_string())?)
+    } else {
+        None
+    };
+    Ok(CheckReport {
+        deployment: dep.name.clone(),
+        valid: true,
+        law: ctl.law,
+        profile: ctl.profile,
+        devices: dep
+            .devices
+            .iter()
+            .map(|d| format!("{} ({}, {})", d.name, d.model, d.task))
+            .collect(),
+        t1_ms: relay.t1.delay_ms,
+        t2_ms: relay.t2.delay_ms,
+        stability,
+    })
+}
+
+/// Human-readable report.
+pub fn render(r: &CheckReport) -> String {
+    let mut s = format!(
+        "deployment {}: valid\n  law {} with profile {}\n  devices: {}\n  relay: T1 = {} ms, T2 = {} ms\n",
+        r.deployment,
+        r.law,
+        r.profile,
+        r.devices.join(", "),
+        r.t1_ms,
+        r.t2_ms
+    );
+    if let Some(st) = &r.stability {
+        s.push('\n');
+        s.push_str(&render_text(st));
+    }
+    s
+}

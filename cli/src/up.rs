@@ -1,0 +1,421 @@
+//! `tandem up`: start a whole deployment from one file (both `tandemd` sites, the relay, the
+//! plant and one shim per device), supervise it, stop it cleanly on Ctrl-C/SIGTERM or after
+//! `--duration`, and summarise what every process reported.
+//!
+//! Start order: plant, shims, relay, robot site, operator site. Stop order: operator site, robot
+//! site (devices and plant then see their command streams end and enter their safe states),
+//! relay, shims, plant; each gets SIGTERM and `STOP_GRACE` to exit before SIGKILL. A process that
+//! exits on its own during the run fails the run and stops the others.
+
+use serde::Serialize;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use tandem_runtime::summary::ProcessSummary;
+use tandem_runtime::DeploymentConfig;
+
+/// Time a process gets between SIGTERM and SIGKILL.
+pub const STOP_GRACE: Duration = Duration::from_secs(5);
+
+/// Options of one `up` run.
+#[derive(Debug, Clone, Default)]
+pub struct UpOptions {
+    /// Deployment file; `None` uses the embedded default.
+    pub config: Option<PathBuf>,
+    /// Run for this long, then stop; `None` runs until SIGINT/SIGTERM.
+    pub duration_s: Option<f64>,
+    /// Override the deployment name (isolates parallel runs).
+    pub name: Option<String>,
+    /// Where the process binaries live; default: next to the running executable.
+    pub bin_dir: Option<PathBuf>,
+}
+
+/// One supervised process in the report.
+#[derive(Debug, Clone, Serialize)]
+pub struct ProcessReport {
+    pub name: String,
+    pub exit_code: Option<i32>,
+    /// Ended by SIGKILL after not stopping within the grace time.
+    pub killed: bool,
+    /// Exited before it was asked to stop.
+    pub exited_early: bool,
+    pub summary: Option<ProcessSummary>,
+}
+
+/// Configured and measured delay of one relay direction.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct DirectionReport {
+    pub configured_ms: f64,
+    pub measured_p50_ms: f64,
+    pub measured_p99_ms: f64,
+    pub delivered: u64,
+}
+
+/// What `tandem up` prints.
+#[derive(Debug, Clone, Serialize)]
+pub struct UpReport {
+    pub deployment: String,
+    pub duration_s: f64,
+    pub processes: Vec<ProcessReport>,
+    pub relay_t1: Option<DirectionReport>,
+    pub relay_t2: Option<DirectionReport>,
+    /// iceoryx2 files of this deployment still present after every process exited.
+    pub leftover_resources: Vec<String>,
+    /// Every process exited 0 with a summary, none early, none killed.
+    pub ok: bool,
+}
+
+struct Proc {
+    name: String,
+    child: Child,
+    summary: Arc<Mutex<Option<ProcessSummary>>>,
+    reader: Option<std::thread::JoinHandle<()>>,
+    exit_code: Option<i32>,
+    exited: bool,
+    killed: bool,
+    exited_early: bool,
+}
+
+fn bin_dir(opts: &UpOptions) -> Result<PathBuf, String> {
+    if let Some(d) = &opts.bin_dir {
+        return Ok(d.clone());
+    }
+    let exe = std::env::current_exe().map_err(|e| format!("cannot locate tandem: {e}"))?;
+    let dir = exe
+        .parent()
+        .ok_or("cannot locate the binaries' directory")?;
+    // test binaries live in target/<profile>/deps
+    if dir.ends_with("deps") {
+        if let Some(p) = dir.parent() {
+            return Ok(p.to_path_buf());
+        }
+    }
+    Ok(dir.to_path_buf())
+}
+
+fn spawn(bin: &Path, name: &str, args: &[&str]) -> Result<Proc, String> {
+    let mut child = Command::new(bin)
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .map_err(|e| format!("cannot start {} ({}): {e}", name, bin.display()))?;
+    let summary = Arc::new(Mutex::new(None));
+    let out = child.stdout.take();
+    let slot = Arc::clone(&summary);
+    let reader = out.map(|o| {
+        std::thread::spawn(move || {
+            for line in BufReader::new(o).lines().map_while(Result::ok) {
+                if let Some(s) = ProcessSummary::parse_line(&line) {
+                    if let Ok(mut g) = slot.lock() {
+                        *g = Some(s);
+                    }
+                }
+            }
+        })
+    });
+    Ok(Proc {
+        name: name.to_owned(),
+        child,
+        summary,
+        reader,
+        exit_code: None,
+        exited: false,
+        killed: false,
+        exited_early: false,
+    })
+}
+
+fn signal(p: &Proc, sig: i32) {
+    if let Ok(pid) = i32::try_from(p.child.id()) {
+        // SAFETY: sending a signal to our own child's pid.
+        unsafe { libc::kill(pid, sig) };
+    }
+}
+
+fn poll_exit(p: &mut Proc) -> bool {
+    if p.exited {
+        return true;
+    }
+    if let Ok(Some(status)) = p.child.try_wait() {
+        p.exited = true;
+        p.exit_code = status.code();
+    }
+    p.exited
+}
+
+fn stop_process(p: &mut Proc) {
+    if poll_exit(p) {
+        return;
+    }
+    signal(p, libc::SIGTERM);
+    let t = Instant::now();
+    while t.elapsed() < STOP_GRACE {
+        if poll_exit(p) {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    signal(p, libc::SIGKILL);
+    p.killed = true;
+    if let Ok(status) = p.child.wait() {
+        p.exited = true;
+        p.exit_code = status.code();
+    }
+}
+
+/// iceoryx2 files carrying the deployment's prefix (in `/dev/shm` and iceoryx2's root).
+pub fn leftover_resources(deployment: &str) -> Vec<String> {
+    let Ok(dep) = tandem_ipc::DeploymentName::new(deployment) else {
+        return Vec::new();
+    };
+    let prefix = dep.resource_prefix();
+    let mut found = Vec::new();
+    let scan = |dir: &Path, depth: u32, found: &mut Vec<String>| {
+        fn walk(dir: &Path, depth: u32, prefix: &str, found: &mut Vec<String>) {
+            let Ok(rd) = std::fs::read_dir(dir) else {
+                return;
+            };
+            for e in rd.flatten() {
+                let p = e.path();
+                let name = e.file_name().to_string_lossy().into_owned();
+                if name.starts_with(prefix) {
+                    found.push(p.display().to_string());
+                } else if depth > 0 && p.is_dir() {
+                    walk(&p, depth - 1, prefix, found);
+                }
+            }
+        }
+        walk(dir, depth, &prefix, found);
+    };
+    scan(Path::new("/dev/shm"), 0, &mut found);
+    scan(Path::new("/tmp/iceoryx2"), 4, &mut found);
+    found.sort();
+    found
+}
+
+fn direction(s: Option<&ProcessSummary>, key: &str) -> Option<DirectionReport> {
+    let v = s?.extra.get(key)?;
+    Some(DirectionReport {
+        configured_ms: v.get("configured_delay_ms")?.as_f64()?,
+        measured_p50_ms: v.get("measured_delay_ms")?.get("p50")?.as_f64()?,
+        measured_p99_ms: v.get("measured_delay_ms")?.get("p99")?.as_f64()?,
+        delivered: v.get("delivered")?.as_u64()?,
+    })
+}
+
+/// Loads the deployment (file or embedded default), applying a name override.
+pub fn load_deployment(opts: &UpOptions) -> Result<(String, DeploymentConfig), String> {
+    let text = match &opts.config {
+        Some(p) => std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?,
+        None => crate::DEFAULT_DEPLOYMENT.to_owned(),
+    };
+    let mut table: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| format!("config: {}", e.message()))?;
+    if let Some(n) = &opts.name {
+        table.insert("name".into(), toml::Value::String(n.clone()));
+    }
+    let text = toml::to_string(&table).map_err(|e| e.to_string())?;
+    let dep = DeploymentConfig::from_toml(&text).map_err(|e| format!("config: {e}"))?;
+    Ok((text, dep))
+}
+
+/// Runs a deployment to completion; `stop` ends it early (wired to SIGINT/SIGTERM by the binary).
+pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
+    let (text, dep) = load_deployment(opts)?;
+    crate::check::validate_sections(&dep, opts.config.as_deref())?;
+    let bins = bin_dir(opts)?;
+    // children read the deployment from a file; relative paths resolve from the original's dir
+    let dir = match &opts.config {
+        Some(p) => p
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| PathBuf::from(".")),
+        None => std::env::temp_dir(),
+    };
+    let file = dir.join(format!(".tandem-{}-{}.toml", dep.name, std::process::id()));
+    std::fs::write(&file, &text).map_err(|e| format!("cannot write {}: {e}", file.display()))?;
+    let cfg = file.display().to_string();
+    let result = run_processes(&dep, &bins, &cfg, opts.duration_s, stop);
+    let _ = std::fs::remove_file(&file);
+    let (mut procs, elapsed) = result?;
+    let summaries: Vec<ProcessReport> = procs
+        .iter_mut()
+        .map(|p| {
+            if let Some(r) = p.reader.take() {
+                let _ = r.join();
+            }
+            let summary = p.summary.lock().ok().and_then(|g| g.clone());
+            ProcessReport {
+                name: p.name.clone(),
+                exit_code: p.exit_code,
+                killed: p.killed,
+                exited_early: p.exited_early,
+                summary,
+            }
+        })
+        .collect();
+    let relay = summaries
+        .iter()
+        .find(|p| p.name == "tandem-relay")
+        .and_then(|p| p.summary.as_ref());
+    let leftover = leftover_resources(&dep.name);
+    let ok = summaries
+        .iter()
+        .all(|p| p.exit_code == Some(0) && !p.killed && !p.exited_early && p.summary.is_some())
+        && leftover.is_empty();
+    Ok(UpReport {
+        deployment: dep.name.clone(),
+        duration_s: elapsed,
+        relay_t1: direction(relay, "t1"),
+        relay_t2: direction(relay, "t2"),
+        processes: summaries,
+        leftover_resources: leftover,
+        ok,
+    })
+}
+
+fn run_processes(
+    dep: &DeploymentConfig,
+    bins: &Path,
+    cfg: &str,
+    duration_s: Option<f64>,
+    stop: &AtomicBool,
+) -> Result<(Vec<Proc>, f64), String> {
+    let mut procs: Vec<Proc> = Vec::new();
+    let start_all = |procs: &mut Vec<Proc>| -> Result<(), String> {
+        procs.push(spawn(
+            &bins.join("tandem-plant"),
+            "tandem-plant",
+            &["--config", cfg],
+        )?);
+        for d in &dep.devices {
+            let name = format!("tandem-shim-{}", d.name);
+            procs.push(spawn(
+                &bins.join("tandem-shim"),
+                &name,
+                &["--config", cfg, "--device", &d.name],
+            )?);
+        }
+        procs.push(spawn(
+            &bins.join("tandem-relay"),
+            "tandem-relay",
+            &["--config", cfg],
+        )?);
+        procs.push(spawn(
+            &bins.join("tandemd"),
+            "tandemd-remote",
+            &["--config", cfg, "--site", "remote"],
+        )?);
+        procs.push(spawn(
+            &bins.join("tandemd"),
+            "tandemd-local",
+            &["--config", cfg, "--site", "local"],
+        )?);
+        Ok(())
+    };
+    let started = start_all(&mut procs);
+    let t0 = Instant::now();
+    if let Err(e) = started {
+        for p in procs.iter_mut().rev() {
+            stop_process(p);
+        }
+        return Err(e);
+    }
+    loop {
+        if stop.load(Ordering::Relaxed) {
+            break;
+        }
+        if duration_s.is_some_and(|d| t0.elapsed().as_secs_f64() >= d) {
+            break;
+        }
+        let mut early = false;
+        for p in procs.iter_mut() {
+            if poll_exit(p) && !p.exited_early {
+                p.exited_early = true;
+                early = true;
+                tracing::error!(process = %p.name, code = ?p.exit_code, "exited during the run; stopping the deployment");
+            }
+        }
+        if early {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let elapsed = t0.elapsed().as_secs_f64();
+    for p in procs.iter_mut().rev() {
+        stop_process(p);
+    }
+    Ok((procs, elapsed))
+}
+
+/// Human-readable summary table.
+pub fn render(r: &UpReport) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "deployment {} ran {:.1} s — {}",
+        r.deployment,
+        r.duration_s,
+        if r.ok { "OK" } else { "FAILED" }
+    );
+    let _ = writeln!(
+        s,
+        "{:<22} {:>4} {:>9} {:>8} {:>10} {:>9} {:>7} {:>9} {:>10}",
+        "process",
+        "exit",
+        "cycles",
+        "overruns",
+        "received",
+        "rejected",
+        "allocs",
+        "p99 ms",
+        "p99.9 ms"
+    );
+    for p in &r.processes {
+        let code = p.exit_code.map_or("-".to_string(), |c| c.to_string());
+        match &p.summary {
+            Some(x) => {
+                let _ = writeln!(
+                    s,
+                    "{:<22} {:>4} {:>9} {:>8} {:>10} {:>9} {:>7} {:>9.3} {:>10.3}",
+                    p.name,
+                    code,
+                    x.cycles,
+                    x.overruns,
+                    x.samples_received,
+                    x.samples_rejected,
+                    x.cycle_allocations,
+                    x.period_error_ns.p99_ns as f64 * 1e-6,
+                    x.period_error_ns.p999_ns as f64 * 1e-6
+                );
+            }
+            None => {
+                let _ = writeln!(s, "{:<22} {:>4} (no summary)", p.name, code);
+            }
+        }
+    }
+    for (name, d) in [("T1", &r.relay_t1), ("T2", &r.relay_t2)] {
+        if let Some(d) = d {
+            let _ = writeln!(
+                s,
+                "relay {name}: configured {:.1} ms, measured p50 {:.1} ms, p99 {:.1} ms, {} delivered",
+                d.configured_ms, d.measured_p50_ms, d.measured_p99_ms, d.delivered
+            );
+        }
+    }
+    if !r.leftover_resources.is_empty() {
+        let _ = writeln!(
+            s,
+            "left-over shared-memory resources: {:?}",
+            r.leftover_resources
+        );
+    }
+    s
+}

@@ -1,0 +1,137 @@
+//! `tandem-relay`: models T1 (operator→robot) and T2 (robot→operator) between the sites.
+
+use clap::Parser;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use tandem_ipc::{source, OperatorPacket, RobotPacket};
+use tandem_relay::impair::{Direction, RelayConfig};
+use tandem_relay::run::Hop;
+use tandem_runtime::ports::Ports;
+use tandem_runtime::status::StatusReporter;
+use tandem_runtime::{alloc, clock::WallClock, config, cycle, rt, signals::Signals, Clock};
+use tandem_runtime::{
+    Cycle, CycleTask, DeploymentConfig, LoopControl, LoopMetrics, Pacer, ProcessSummary,
+};
+
+#[global_allocator]
+static ALLOC: alloc::CountingAlloc = alloc::CountingAlloc;
+
+#[derive(Parser)]
+#[command(
+    name = "tandem-relay",
+    about = "Delay-injection relay between the tandem sites"
+)]
+struct Args {
+    /// Deployment file.
+    #[arg(long)]
+    config: PathBuf,
+    /// Stop after this many seconds (default: run until SIGTERM/SIGINT).
+    #[arg(long)]
+    duration: Option<f64>,
+}
+
+fn main() -> ExitCode {
+    tandem_runtime::logging::init("tandem-relay");
+    match run(Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            tracing::error!("{e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+struct Relay {
+    t1: Hop<OperatorPacket>,
+    t2: Hop<RobotPacket>,
+    status: StatusReporter,
+}
+
+impl CycleTask for Relay {
+    fn step(&mut self, c: &Cycle, m: &mut LoopMetrics) -> LoopControl {
+        let (r1, _) = self.t1.step(c.now_ns);
+        let (r2, _) = self.t2.step(c.now_ns);
+        m.samples_received += r1 + r2;
+        LoopControl::Continue
+    }
+    fn housekeeping(&mut self, c: &Cycle, m: &mut LoopMetrics, overruns: u64) -> LoopControl {
+        let e = &mut self.status.record.extra;
+        e[0] = self.t1.measured.summary().p50_ms;
+        e[1] = self.t2.measured.summary().p50_ms;
+        e[2] = self.t1.link.len() as f64;
+        e[3] = self.t2.link.len() as f64;
+        self.status.publish(c.now_ns, m, overruns);
+        LoopControl::Continue
+    }
+}
+
+fn hop_json<
+    T: Copy + tandem_relay::Corruptible + core::fmt::Debug + iceoryx2::prelude::ZeroCopySend,
+>(
+    h: &Hop<T>,
+    configured_ms: f64,
+) -> serde_json::Value {
+    let st = h.link.stats();
+    let m = h.measured.summary();
+    let l = h.lateness.summary();
+    serde_json::json!({
+        "configured_delay_ms": configured_ms,
+        "measured_delay_ms": { "p50": m.p50_ms, "p99": m.p99_ms, "min": m.min_ms, "max": m.max_ms, "count": m.count },
+        "relay_lateness_ms": { "p50": l.p50_ms, "p99": l.p99_ms, "max": l.max_ms },
+        "received": st.received, "delivered": st.delivered,
+        "dropped_loss": st.dropped_loss, "dropped_rate": st.dropped_rate, "dropped_overflow": st.dropped_overflow,
+        "duplicated": st.duplicated, "corrupted": st.corrupted, "reordered": st.reordered,
+        "max_queue_depth": st.max_queue_depth, "publish_failures": h.publish_failures,
+    })
+}
+
+fn run(args: Args) -> Result<(), String> {
+    let dep = DeploymentConfig::load(&args.config).map_err(|e| e.to_string())?;
+    let mut cfg: RelayConfig = config::section(&dep.relay, "relay").map_err(|e| e.to_string())?;
+    cfg.validate().map_err(|e| e.to_string())?;
+    if let Some(dir) = args.config.parent() {
+        cfg.resolve_paths(dir);
+    }
+    let signals = Signals::install().map_err(|e| e.to_string())?;
+    let ports = Ports::open(&dep.name, "tandem-relay").map_err(|e| e.to_string())?;
+    let mut relay = Relay {
+        t1: Hop::open(&ports, &cfg, Direction::T1, dep.rate_hz)?,
+        t2: Hop::open(&ports, &cfg, Direction::T2, dep.rate_hz)?,
+        status: StatusReporter::open(&ports, "tandem-relay", source::RELAY)
+            .map_err(|e| e.to_string())?,
+    };
+    relay.status.record.lifecycle = tandem_ipc::lifecycle::ACTIVE;
+    let rt_report = rt::setup(&dep.rt).map_err(|e| e.to_string())?;
+    tracing::info!(
+        t1_ms = cfg.t1.delay_ms,
+        t2_ms = cfg.t2.delay_ms,
+        ?rt_report,
+        "relay running"
+    );
+
+    let mut clock = WallClock;
+    let start = clock.now_ns();
+    let mut pacer = Pacer::new(dep.period_ns(), start);
+    let mut metrics = LoopMetrics::new();
+    let max_cycles = args.duration.map(|d| (d * dep.rate_hz).round() as u64);
+    let outcome = cycle::run_loop(
+        &mut clock,
+        &mut pacer,
+        &mut metrics,
+        &signals,
+        max_cycles,
+        &mut relay,
+    );
+    let mut s = ProcessSummary::from_loop(
+        "tandem-relay",
+        &outcome,
+        &metrics,
+        (clock.now_ns() - start) as f64 * 1e-9,
+    );
+    s.extra
+        .insert("t1".into(), hop_json(&relay.t1, cfg.t1.delay_ms));
+    s.extra
+        .insert("t2".into(), hop_json(&relay.t2, cfg.t2.delay_ms));
+    s.print();
+    Ok(())
+}

@@ -1,0 +1,120 @@
+//! The relay process: for each direction, subscribe to what the sending site publishes
+//! (`teleop/tN/tx`), hold every sample in its [`Link`] and publish it unchanged (original header:
+//! sequence number and sender's stamp) on `teleop/tN/rx` when it is due, so receivers measure the
+//! real delay. The loop runs at the deployment rate on the runtime's pacer; a sample is released
+//! on the first cycle at or after its release time.
+
+use crate::impair::{Delivered, Direction, Link, RelayConfig};
+use crate::{Corruptible, DelayHistogram};
+use tandem_ipc::names::{Direction as WireDir, LinkEnd};
+use tandem_ipc::{flags, OperatorPacket, RobotPacket};
+use tandem_runtime::ports::{drain, publish, ChannelKind, Ports, Pub, Sub};
+
+macro_rules! corruptible {
+    ($($t:ty),*) => {$(
+        impl Corruptible for $t {
+            /// Flags the sample CORRUPT and flips bits of one position value, as a damaged frame
+            /// whose checksum failed would be marked by a real link layer.
+            fn corrupt(&mut self, bits: u64) {
+                self.header.flags |= flags::CORRUPT;
+                let ch = (bits as usize) % self.channels.len();
+                let i = ((bits >> 8) as usize) % self.channels[ch].x.len();
+                let v = self.channels[ch].x[i].to_bits() ^ (bits | 1);
+                self.channels[ch].x[i] = f64::from_bits(v);
+            }
+        }
+    )*};
+}
+corruptible!(OperatorPacket, RobotPacket);
+
+/// One relayed direction: ports, link and the measured end-to-end delay (release − sender stamp).
+pub struct Hop<T: Copy + Corruptible + core::fmt::Debug + iceoryx2::prelude::ZeroCopySend + 'static>
+{
+    pub direction: Direction,
+    pub link: Link<T>,
+    rx_from_site: Sub<T>,
+    tx_to_site: Pub<T>,
+    /// Release time minus the sender's stamp, ms.
+    pub measured: DelayHistogram,
+    /// Delivery minus intended release (the relay's own added latency), ms.
+    pub lateness: DelayHistogram,
+    pub publish_failures: u64,
+}
+
+/// Header access the hop needs.
+pub trait Stamped {
+    fn stamp_ns(&self) -> u64;
+}
+impl Stamped for OperatorPacket {
+    fn stamp_ns(&self) -> u64 {
+        self.header.stamp_ns
+    }
+}
+impl Stamped for RobotPacket {
+    fn stamp_ns(&self) -> u64 {
+        self.header.stamp_ns
+    }
+}
+
+impl<T> Hop<T>
+where
+    T: Copy + Corruptible + Stamped + core::fmt::Debug + iceoryx2::prelude::ZeroCopySend + 'static,
+{
+    /// Opens the ports of one direction and builds its link.
+    pub fn open(
+        ports: &Ports,
+        cfg: &RelayConfig,
+        direction: Direction,
+        rate_hz: f64,
+    ) -> Result<Self, String> {
+        let wire = match direction {
+            Direction::T1 => WireDir::OperatorToRobot,
+            Direction::T2 => WireDir::RobotToOperator,
+        };
+        let n = &ports.names;
+        let tx = n.teleop(wire, LinkEnd::Tx).map_err(|e| e.to_string())?;
+        let rx = n.teleop(wire, LinkEnd::Rx).map_err(|e| e.to_string())?;
+        let link = Link::new(cfg.direction(direction), rate_hz, cfg.link_seed(direction))
+            .map_err(|e| e.with_scope(direction.scope()).to_string())?;
+        Ok(Self {
+            direction,
+            link,
+            rx_from_site: ports
+                .subscriber::<T>(&tx, ChannelKind::Stream)
+                .map_err(|e| e.to_string())?,
+            tx_to_site: ports
+                .publisher::<T>(&rx, ChannelKind::Stream)
+                .map_err(|e| e.to_string())?,
+            measured: DelayHistogram::new(),
+            lateness: DelayHistogram::new(),
+            publish_failures: 0,
+        })
+    }
+
+    /// One cycle: take in everything that arrived, release everything due. Returns (received,
+    /// delivered). No allocation.
+    pub fn step(&mut self, now_ns: u64) -> (u64, u64) {
+        let link = &mut self.link;
+        let received = drain(&self.rx_from_site, |s| {
+            let _ = link.push(now_ns, *s);
+        });
+        let mut delivered = 0;
+        while let Some(Delivered {
+            sample,
+            intended_release_ns,
+            ..
+        }) = self.link.pop_due(now_ns)
+        {
+            if publish(&self.tx_to_site, &sample) {
+                delivered += 1;
+            } else {
+                self.publish_failures += 1;
+            }
+            self.measured
+                .record(now_ns.saturating_sub(sample.stamp_ns()) as f64 * 1e-6);
+            self.lateness
+                .record(now_ns.saturating_sub(intended_release_ns) as f64 * 1e-6);
+        }
+        (received, delivered)
+    }
+}
