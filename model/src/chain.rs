@@ -437,14 +437,29 @@ impl<const N: usize> Chain<N> {
         out
     }
 
-    fn link_wrenches(&self, fr: &ChainFrames<N>, lk: &LinkKinematics<N>) -> LinkWrenches<N> {
+    /// Per-link `(m, h, I_O)` in link coordinates.
+    fn link_constants(&self) -> [LinkConstants; N] {
+        std::array::from_fn(|i| LinkConstants {
+            mass: self.links[i].mass,
+            first_moment: self.links[i].first_moment(),
+            inertia_origin: self.links[i].inertia_origin(),
+        })
+    }
+
+    fn link_wrenches(
+        &self,
+        fr: &ChainFrames<N>,
+        lk: &LinkKinematics<N>,
+        consts: &[LinkConstants; N],
+    ) -> LinkWrenches<N> {
         let mut force = [Vector3::zeros(); N];
         let mut moment = [Vector3::zeros(); N];
         for i in 0..N {
-            let link = &self.links[i];
-            let m = link.mass;
-            let h = link.first_moment();
-            let io = link.inertia_origin();
+            let LinkConstants {
+                mass: m,
+                first_moment: h,
+                inertia_origin: io,
+            } = consts[i];
             let (ap, aw, uw, w) = (
                 lk.acc_lin[i],
                 lk.acc_ang[i],
@@ -499,8 +514,22 @@ impl<const N: usize> Chain<N> {
         base: &BaseMotion,
         with_gravity: bool,
     ) -> SVector<f64, N> {
+        self.modified_rnea_with(fr, qd, v, a, base, with_gravity, &self.link_constants())
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn modified_rnea_with(
+        &self,
+        fr: &ChainFrames<N>,
+        qd: &SVector<f64, N>,
+        v: &SVector<f64, N>,
+        a: &SVector<f64, N>,
+        base: &BaseMotion,
+        with_gravity: bool,
+        consts: &[LinkConstants; N],
+    ) -> SVector<f64, N> {
         let lk = self.forward_pass(fr, qd, v, a, base, with_gravity);
-        let w = self.link_wrenches(fr, &lk);
+        let w = self.link_wrenches(fr, &lk, consts);
         self.backward_pass(fr, &w).0
     }
 
@@ -528,7 +557,7 @@ impl<const N: usize> Chain<N> {
     ) -> (SVector<f64, N>, Vector3<f64>, Vector3<f64>) {
         let fr = self.frames(q);
         let lk = self.forward_pass(&fr, qd, qd, qdd, base, true);
-        let w = self.link_wrenches(&fr, &lk);
+        let w = self.link_wrenches(&fr, &lk, &self.link_constants());
         self.backward_pass(&fr, &w)
     }
 
@@ -582,10 +611,11 @@ impl<const N: usize> Chain<N> {
         let mut c = SMatrix::<f64, N, N>::zeros();
         let zero = SVector::<f64, N>::zeros();
         let base = BaseMotion::default();
+        let consts = self.link_constants();
         for k in 0..N {
             let mut e = SVector::<f64, N>::zeros();
             e[k] = 1.0;
-            let col = self.modified_rnea(fr, qd, &e, &zero, &base, false);
+            let col = self.modified_rnea_with(fr, qd, &e, &zero, &base, false, &consts);
             c.set_column(k, &col);
         }
         c
@@ -632,6 +662,14 @@ impl<const N: usize> Chain<N> {
         })?;
         Ok(chol.solve(&(tau - bias)))
     }
+}
+
+/// Inertial constants of one link in the form the Newton–Euler pass uses.
+#[derive(Clone, Copy)]
+struct LinkConstants {
+    mass: f64,
+    first_moment: Vector3<f64>,
+    inertia_origin: Matrix3<f64>,
 }
 
 /// Per-link velocities/accelerations of the modified Newton–Euler forward pass, link frame.
