@@ -88,13 +88,35 @@ fn bin_dir(opts: &UpOptions) -> Result<PathBuf, String> {
         .parent()
         .ok_or("cannot locate the binaries' directory")?;
     // test binaries live in target/<profile>/deps
-    if dir.ends_with("deps") {
-        if let Some(p) = dir.parent() {
-            return Ok(p.to_path_buf());
+    let dir = match dir.parent() {
+        Some(p) if dir.ends_with("deps") => p.to_path_buf(),
+        _ => dir.to_path_buf(),
+    };
+    // `cargo run --bin tandem -- up` builds only `tandem`: build the process binaries next to it
+    let missing = PROCESS_BINARIES.iter().any(|b| !dir.join(b).exists());
+    if missing {
+        if let Ok(cargo) = std::env::var("CARGO") {
+            let mut cmd = Command::new(cargo);
+            cmd.args(["build", "--workspace", "--bins"]).current_dir(env!("CARGO_MANIFEST_DIR"));
+            if dir.ends_with("release") {
+                cmd.arg("--release");
+            }
+            let ok = cmd.status().map(|s| s.success()).unwrap_or(false);
+            if !ok {
+                return Err("building the process binaries failed".into());
+            }
+        } else {
+            return Err(format!(
+                "process binaries missing in {}: run `cargo build --workspace --bins` first",
+                dir.display()
+            ));
         }
     }
-    Ok(dir.to_path_buf())
+    Ok(dir)
 }
+
+/// The binaries `up` starts.
+pub const PROCESS_BINARIES: [&str; 4] = ["tandem-plant", "tandem-shim", "tandem-relay", "tandemd"];
 
 fn spawn(bin: &Path, name: &str, args: &[&str]) -> Result<Proc, String> {
     let mut child = Command::new(bin)
@@ -241,7 +263,8 @@ pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
     let file = dir.join(format!(".tandem-{}-{}.toml", dep.name, std::process::id()));
     std::fs::write(&file, &text).map_err(|e| format!("cannot write {}: {e}", file.display()))?;
     let cfg = file.display().to_string();
-    let result = run_processes(&dep, &bins, &cfg, opts.duration_s, stop);
+    let duration = opts.duration_s.or(dep.duration_s);
+    let result = run_processes(&dep, &bins, &cfg, duration, stop);
     let _ = std::fs::remove_file(&file);
     let (mut procs, elapsed) = result?;
     let summaries: Vec<ProcessReport> = procs

@@ -139,6 +139,10 @@ pub struct DeploymentConfig {
     /// Loop rate of every process, Hz.
     #[serde(default = "default_rate")]
     pub rate_hz: f64,
+    /// How long `tandem up` runs this deployment when no `--duration` is given, s (absent: until
+    /// Ctrl-C / SIGTERM).
+    #[serde(default)]
+    pub duration_s: Option<f64>,
     #[serde(default)]
     pub rt: RtConfig,
     #[serde(default)]
@@ -203,6 +207,11 @@ impl DeploymentConfig {
                 self.rate_hz.to_string(),
                 "a rate in [10, 10000] Hz",
             ));
+        }
+        if let Some(d) = self.duration_s {
+            if !(d.is_finite() && d > 0.0) {
+                return Err(ConfigError::new("duration_s", d.to_string(), "a positive number of seconds"));
+            }
         }
         if !(1..=99).contains(&self.rt.priority) {
             return Err(ConfigError::new(
