@@ -351,31 +351,36 @@ fn subsystem<const N: usize>(
     }
 }
 
-/// Runs the analysis for a profile (needs its `primary` and `secondary` sections).
+/// Runs the analysis for a profile: every teleoperation subsystem it has (`primary`,
+/// `secondary`); fails if it has neither (e.g. the trajectory-only `table1`).
 /// The algebraic-loop gain assumes the 1 kHz period of the daemon.
 pub fn analyze(gains: &Gains, inputs: &AnalysisInputs) -> Result<StabilityReport, GainsError> {
     gains.validate()?;
     inputs.validate()?;
-    let p = gains.primary_gains()?;
-    let s = gains.secondary_gains()?;
-    let subsystems = vec![
-        subsystem::<N1>(
+    if gains.primary.is_none() && gains.secondary.is_none() {
+        return Err(GainsError::Missing("primary / profile.secondary".into()));
+    }
+    let mut subsystems = Vec::with_capacity(2);
+    if gains.primary.is_some() {
+        subsystems.push(subsystem::<N1>(
             "primary",
             "primary: operator 1 (Phantom) <-> WMM end-effector, (70)/(71) via (73)-(76)",
-            &p,
+            &gains.primary_gains()?,
             &inputs.operator1,
             &inputs.environment,
             &inputs.grid,
-        ),
-        subsystem::<N2>(
+        ));
+    }
+    if gains.secondary.is_some() {
+        subsystems.push(subsystem::<N2>(
             "secondary",
             "secondary: operator 2 (Quanser) <-> WMM mobile platform, (77)-(79)",
-            &s,
+            &gains.secondary_gains()?,
             &inputs.operator2,
             &Impedance::FREE,
             &inputs.grid,
-        ),
-    ];
+        ));
+    }
     let ok = subsystems.iter().all(|s| s.ok);
     Ok(StabilityReport {
         profile: gains.name.clone(),
