@@ -217,3 +217,117 @@ fn literal_table2_needs_operator_damping_above_55() {
     );
     assert!(r.diverged_at_s.is_none());
 }
+
+/// DESIGN.md pitfall 2: the raw force enters the next cycle's command through f̃ (17); with the
+/// hand's inertia m_h in the measured force this is a loop of per-cycle gain
+/// G = m_h Υ (k_f/k_p)(1 − e^{−C dt})/dt (the analyzer's `algebraic_loop_gain`). With G < 1 the
+/// stable profile converges; a heavy handle mass with G > 1 makes the loop oscillate at the
+/// sampling rate and diverge even though the continuous-time analysis says "stable".
+#[test]
+fn force_sensor_algebraic_loop_bound() {
+    let g = profile("stable");
+    let gain = |m: f64| {
+        m * g.upsilon_s_per_kg[0] * g.k_f[0] / g.k_p[0] * (1.0 - (-g.bandwidth_rad_s[0] * DT).exp())
+            / DT
+    };
+    for (m, expect_ok) in [(0.3, true), (0.8, true), (1.3, false), (4.0, false)] {
+        let op = Operator {
+            m,
+            d: 10.0,
+            k: 200.0,
+        };
+        let r = simulate(g, &op, 50, 70, 20.0);
+        println!(
+            "stable m_h={m} (loop gain {:.2}): diverged at {:?}",
+            gain(m),
+            r.diverged_at_s
+        );
+        assert_eq!(gain(m) < 1.0, expect_ok);
+        assert_eq!(r.diverged_at_s.is_none(), expect_ok, "m_h = {m}");
+    }
+}
+
+/// The secondary subsystem (48d)/(49d) on the same reduced model (MP as ideal velocity tracker,
+/// no contact): the stable profile converges with delay; Table II's ε2 = −1.3 gives a common
+/// mode damping of D_2h − 370.8 N·s/m and diverges.
+#[test]
+fn secondary_subsystem_closed_loop() {
+    use tandem_daemon::laws::teleop_secondary::{
+        SecondaryOperatorSite, SecondaryRobotInput, SecondaryRobotSite,
+    };
+    let run = |name: &str, t1: usize, t2: usize| -> (Option<f64>, f64) {
+        let g3 = Gains::from_profile_name(name).unwrap();
+        let g = one_axis_2(&g3.secondary_gains().unwrap());
+        let mut lo = SecondaryOperatorSite::<1>::new(g).unwrap();
+        let mut mp = SecondaryRobotSite::<1, 1>::new(g, Vector1::new(0.01)).unwrap();
+        let u = g.upsilon_s_per_kg[0];
+        let op = Operator {
+            m: 0.3,
+            d: 10.0,
+            k: 200.0,
+        };
+        let mut q1: VecDeque<SitePacket<1>> = (0..t1).map(|_| SitePacket::default()).collect();
+        let mut q2: VecDeque<SitePacket<1>> = (0..t2).map(|_| SitePacket::default()).collect();
+        let (mut x_lo, mut v_lo, mut f_h, mut x_mp, mut v_mp) =
+            (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        let mut in_lo = TeleopSiteInput::<1>::default();
+        let mut in_mp = SecondaryRobotInput::<1, 1>::default();
+        let (mut o_lo, mut o_mp) = (
+            TeleopSiteOutput::<1>::default(),
+            TeleopSiteOutput::<1>::default(),
+        );
+        lo.activate(&in_lo);
+        mp.activate(&in_mp);
+        let (mut last1, mut last2) = (SitePacket::default(), SitePacket::default());
+        let mut late_err: f64 = 0.0;
+        for k in 0..20_000 {
+            let t = k as f64 * DT;
+            in_lo.own.x_m[0] = x_lo;
+            in_lo.own.xdot_m_s[0] = v_lo;
+            in_lo.own.f_n[0] = f_h;
+            in_lo.remote = last2;
+            in_mp.own.x_m[0] = x_mp;
+            in_mp.own.xdot_m_s[0] = v_mp;
+            in_mp.remote = last1;
+            lo.step(DT, &in_lo, &mut o_lo);
+            mp.step(DT, &in_mp, &mut o_mp);
+            q1.push_back(o_lo.packet);
+            q2.push_back(o_mp.packet);
+            last1 = q1.pop_front().unwrap_or(last1);
+            last2 = q2.pop_front().unwrap_or(last2);
+            let v_new = o_lo.required.xdot_m_s[0] - u * o_lo.force.f_n[0];
+            let a = (v_new - v_lo) / DT;
+            v_lo = v_new;
+            x_lo += v_lo * DT;
+            f_h = f_star(t + DT) - op.m * a - op.d * v_lo - op.k * x_lo;
+            v_mp = o_mp.required.xdot_m_s[0]; // (33) with f̃_ee = 0
+            x_mp += v_mp * DT;
+            if !(x_lo.is_finite() && x_mp.is_finite()) || x_lo.abs().max(x_mp.abs()) > 10.0 {
+                return (Some(t), f64::NAN);
+            }
+            if t > 15.0 {
+                late_err = late_err.max((g.k_p[0] * x_lo - x_mp).abs());
+            }
+        }
+        (None, late_err)
+    };
+    for (t1, t2) in [(0, 0), (50, 70)] {
+        let (div, err) = run("stable", t1, t2);
+        println!("secondary stable T1={t1} T2={t2}: diverged {div:?}, late err {err:.2e}");
+        assert!(div.is_none() && err < 1e-4);
+        let (div, _) = run("table2", t1, t2);
+        println!("secondary table2 T1={t1} T2={t2}: diverged {div:?}");
+        assert!(div.is_some());
+    }
+}
+
+fn one_axis_2(g: &TeleopGains<2>) -> TeleopGains<1> {
+    TeleopGains {
+        k_p: Vector1::new(g.k_p[0]),
+        k_f: Vector1::new(g.k_f[0]),
+        lambda_per_s: Vector1::new(g.lambda_per_s[0]),
+        upsilon_s_per_kg: Vector1::new(g.upsilon_s_per_kg[0]),
+        epsilon: Vector1::new(g.epsilon[0]),
+        bandwidth_rad_s: Vector1::new(g.bandwidth_rad_s[0]),
+    }
+}
