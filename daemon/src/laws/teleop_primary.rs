@@ -579,4 +579,29 @@ mod tests {
             Err(LawError::InvalidGain { field: "k_p", .. })
         ));
     }
+
+    #[test]
+    fn lifecycle_configure_rejects_and_activate_is_bumpless() {
+        let mut law = PrimaryOperatorSite::<3>::new(table2_primary()).unwrap();
+        let mut bad = table2_primary();
+        bad.lambda_per_s[0] = -1.0;
+        assert!(law.configure(&bad).is_err());
+        assert_eq!(law.gains(), &table2_primary());
+        let mut inp = TeleopSiteInput::<3>::default();
+        inp.own.x_m = v(0.1, 0.2, 0.3);
+        inp.own.f_n = v(1.0, -1.0, 2.0);
+        law.activate(&inp);
+        let mut out = TeleopSiteOutput::<3>::default();
+        law.step(1e-3, &inp, &mut out);
+        // filters start at the measurement: no start-up transient in x̃̇ or f̃̇
+        assert_eq!(out.packet.kin.x_m, inp.own.x_m);
+        assert_eq!(out.packet.kin.xdot_m_s.norm(), 0.0);
+        assert_eq!(out.force.fdot_n_s.norm(), 0.0);
+        // a deactivated law still writes outputs but holds its filters
+        law.deactivate();
+        inp.own.x_m = v(0.5, 0.5, 0.5);
+        law.step(1e-3, &inp, &mut out);
+        law.step(1e-3, &inp, &mut out);
+        assert_eq!(out.packet.kin.x_m, v(0.1, 0.2, 0.3));
+    }
 }
