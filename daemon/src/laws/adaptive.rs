@@ -419,4 +419,38 @@ mod tests {
             law.theta_hat()[0]
         );
     }
+
+    /// d/dt(q̇ʳ − J†Υf̃) from (J, J̇, ẋʳ, ẍʳ, f̃, f̃̇) matches a finite difference along the same
+    /// trajectory, for the local (J† from J) and remote (given J†, J̇†) helpers.
+    #[test]
+    fn reference_accelerations_are_exact_derivatives() {
+        use crate::laws::singularity::{damped_weighted_pinv, damped_weighted_pinv_and_derivative};
+        use nalgebra::{Matrix3, Vector3};
+        let j0 = Matrix3::new(1.0, 0.2, -0.1, 0.3, 0.9, 0.2, -0.2, 0.1, 1.1);
+        let jd = Matrix3::new(0.1, -0.3, 0.2, 0.0, 0.4, -0.1, 0.2, 0.1, -0.2);
+        let (xr, xrd) = (Vector3::new(0.1, -0.2, 0.3), Vector3::new(1.0, 0.5, -0.5));
+        let (f, fd) = (Vector3::new(2.0, -1.0, 0.5), Vector3::new(10.0, 5.0, -3.0));
+        let u = Vector3::repeat(0.01);
+        let w = Matrix3::identity();
+        let at = |h: f64| {
+            let j = j0 + jd * h;
+            let (p, pd) = damped_weighted_pinv_and_derivative(&j, &jd, &w, 0.0).unwrap();
+            local_reference_joint_motion(&p, &pd, &(xr + xrd * h), &xrd, &u, &(f + fd * h), &fd)
+        };
+        let h = 1e-7;
+        let (a, b) = (at(0.0), at(h));
+        assert!(
+            ((b.1 - a.1) / h - a.2).norm() < 1e-5,
+            "{} vs {}",
+            (b.1 - a.1) / h,
+            a.2
+        );
+        assert!((a.0 - damped_weighted_pinv(&j0, &w, 0.0).unwrap() * xr).norm() < 1e-15);
+        let (p, pd) = damped_weighted_pinv_and_derivative(&j0, &jd, &w, 0.0).unwrap();
+        let (r, rd) = remote_reference_joint_motion(&xr, &xrd, &p, &pd, &u, &f, &fd);
+        let p2 = damped_weighted_pinv(&(j0 + jd * h), &w, 0.0).unwrap();
+        let (r2, _) =
+            remote_reference_joint_motion(&(xr + xrd * h), &xrd, &p2, &pd, &u, &(f + fd * h), &fd);
+        assert!(((r2 - r) / h - rd).norm() < 1e-5);
+    }
 }
