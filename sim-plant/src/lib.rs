@@ -1,1 +1,16 @@
+//! `tandem-plant`: the WMM (mecanum platform + Kinova Gen3) and its environment (door with
+//! handle and latch, ground obstacle, EE F/T sensor), simulated at the deployment rate.
+//!
+//! * [`config`]: the `[plant]` table (defaults = the seed-000 door-opening set-up).
+//! * [`sim`]: the rigid-body simulation and its integration scheme.
+//! * [`env`]: door, grasp impedance (eq. (7)), obstacle/collision (SAT), F/T sensor.
+//! * [`process`]: the cycle (commands, watchdog, safe state, publication).
 
+pub mod config;
+pub mod env;
+pub mod process;
+pub mod sim;
+
+pub use config::{PlantConfig, WheelMode};
+pub use process::{CommandGate, PlantProcess};
+pub use sim::{Plant, PlantInput};

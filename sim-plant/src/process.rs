@@ -1,0 +1,368 @@
+//! The plant process's cycle: take the controller's command (validate, sequence-check, clamp,
+//! count), watchdog, step the simulation, publish state, ground truth and (in housekeeping)
+//! status.
+//!
+//! Command contract: `count = 11`; `mode = MIXED` with `mixed_split = 4` in velocity mode
+//! (velocity[0..4] wheel set-points, torque[4..11] arm torques) or `mode = TORQUE` in torque
+//! mode (all 11 torques). Anything else is rejected and counted.
+//!
+//! Watchdog: no fresh valid command for `command_timeout` ⇒ safe state: wheel set-points 0
+//! (torque mode: wheel torques damp the wheels), arm torque = gravity compensation − damping·q̇,
+//! torque-limited. Resume after [`RESUME_AFTER`] consecutive fresh valid commands not flagged
+//! `SAFE_STATE`.
+
+use crate::config::WheelMode;
+use crate::sim::{Plant, PlantInput};
+use tandem_ipc::validate::SequenceGuard;
+use tandem_ipc::{
+    command_mode, device_kind, flags, source, units, write_name, DeviceDescriptor, GroundTruth,
+    Header, JointCommand, JointState, Limits, Validate,
+};
+use tandem_model::gen3::{GEN3_EFFORT_LIMITS, GEN3_POSITION_LIMITS, GEN3_VELOCITY_LIMITS};
+use tandem_runtime::ports::{drain, publish, ChannelKind, PortError, Ports, Pub, Sub};
+use tandem_runtime::status::StatusReporter;
+use tandem_runtime::{Cycle, CycleTask, LoopControl, LoopMetrics};
+
+/// Consecutive good commands needed to leave the safe state.
+pub const RESUME_AFTER: u32 = 3;
+/// WMM input count.
+pub const PLANT_DOF: u32 = 11;
+
+/// Counters reported at exit.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct PlantCounters {
+    pub commands_applied: u64,
+    pub commands_rejected: u64,
+    pub commands_clamped: u64,
+    pub safe_entries: u64,
+    pub cycles_in_safe: u64,
+    pub publish_failures: u64,
+}
+
+/// Command conditioning and the watchdog, separated from the ports so it can be tested alone.
+#[derive(Debug, Clone)]
+pub struct CommandGate {
+    pub mode: WheelMode,
+    pub wheel_speed_max: f64,
+    pub wheel_torque_max: f64,
+    pub timeout_ns: u64,
+    limits: Limits,
+    guard: SequenceGuard,
+    last_good_ns: Option<u64>,
+    streak: u32,
+    pub in_safe: bool,
+    pub input: PlantInput,
+    pub counters: PlantCounters,
+}
+
+impl CommandGate {
+    pub fn new(
+        mode: WheelMode,
+        wheel_speed_max: f64,
+        wheel_torque_max: f64,
+        timeout_ns: u64,
+    ) -> Self {
+        let mut limits = Limits::physical(PLANT_DOF);
+        limits.effort_abs_max = 1e4;
+        Self {
+            mode,
+            wheel_speed_max,
+            wheel_torque_max,
+            timeout_ns,
+            limits,
+            guard: SequenceGuard::default(),
+            last_good_ns: None,
+            streak: 0,
+            in_safe: true,
+            input: PlantInput::default(),
+            counters: PlantCounters::default(),
+        }
+    }
+
+    /// Takes one received command.
+    pub fn accept(&mut self, c: &JointCommand, now_ns: u64, m: &mut LoopMetrics) {
+        let mode_ok = match self.mode {
+            WheelMode::Velocity => c.mode == command_mode::MIXED && c.mixed_split == 4,
+            WheelMode::Torque => c.mode == command_mode::TORQUE,
+        };
+        let ok = mode_ok
+            && c.validate(&self.limits).is_ok()
+            && self.guard.check(&c.header, now_ns, 1_000_000_000).is_ok();
+        if !ok {
+            self.counters.commands_rejected += 1;
+            self.streak = 0;
+            return;
+        }
+        if c.header.flags & flags::SAFE_STATE != 0 {
+            self.streak = 0;
+            self.last_good_ns = None;
+            return;
+        }
+        m.record_input_age(now_ns.saturating_sub(c.header.stamp_ns));
+        let mut clamped = false;
+        let mut clamp = |x: f64, lim: f64| {
+            let y = x.clamp(-lim, lim);
+            clamped |= y != x;
+            y
+        };
+        for i in 0..4 {
+            match self.mode {
+                WheelMode::Velocity => {
+                    self.input.wheel_speed[i] = clamp(c.velocity[i], self.wheel_speed_max)
+                }
+                WheelMode::Torque => {
+                    self.input.wheel_torque[i] = clamp(c.torque[i], self.wheel_torque_max)
+                }
+            }
+        }
+        for i in 0..7 {
+            self.input.arm_torque[i] = clamp(c.torque[4 + i], GEN3_EFFORT_LIMITS[i]);
+        }
+        if clamped {
+            self.counters.commands_clamped += 1;
+        }
+        self.streak = self.streak.saturating_add(1);
+        self.last_good_ns = Some(now_ns);
+    }
+
+    /// Watchdog update after the cycle's commands are in. Returns true while in safe state.
+    pub fn update(&mut self, now_ns: u64, m: &mut LoopMetrics) -> bool {
+        let fresh = self
+            .last_good_ns
+            .is_some_and(|t| now_ns.saturating_sub(t) <= self.timeout_ns);
+        if self.in_safe {
+            if fresh && self.streak >= RESUME_AFTER {
+                self.in_safe = false;
+            }
+        } else if !fresh {
+            self.in_safe = true;
+            self.streak = 0;
+            self.counters.safe_entries += 1;
+            m.watchdog_trips += 1;
+        }
+        if self.in_safe {
+            self.counters.cycles_in_safe += 1;
+        } else {
+            self.counters.commands_applied += 1;
+        }
+        self.in_safe
+    }
+}
+
+/// Safe-state input: wheels stop, arm holds with gravity compensation and damping.
+pub fn safe_input(plant: &Plant) -> PlantInput {
+    let g = plant.arm_gravity();
+    let mut inp = PlantInput::default();
+    for i in 0..7 {
+        let t = g[i] - plant.cfg.safe_damping * plant.v[4 + i];
+        inp.arm_torque[i] = t.clamp(-GEN3_EFFORT_LIMITS[i], GEN3_EFFORT_LIMITS[i]);
+    }
+    for i in 0..4 {
+        inp.wheel_torque[i] = (-plant.cfg.safe_damping * plant.v[i]).clamp(
+            -plant.cfg.wheel_torque_max_nm,
+            plant.cfg.wheel_torque_max_nm,
+        );
+    }
+    inp
+}
+
+/// The plant's descriptor (kind MOBILE_MANIPULATOR, 11 inputs).
+pub fn descriptor(p: &Plant, rate_hz: f64, now_ns: u64) -> DeviceDescriptor {
+    let mut d = DeviceDescriptor::zeroed();
+    d.header = Header::valid(1, now_ns, source::PLANT);
+    write_name(&mut d.name, "wmm-mecanum-gen3");
+    d.kind = device_kind::MOBILE_MANIPULATOR;
+    d.dof = PLANT_DOF;
+    d.task_dim = 3;
+    d.units = units::SI;
+    d.rate_hz = rate_hz;
+    for i in 0..4 {
+        d.q_min[i] = f64::NEG_INFINITY.max(-1e3);
+        d.q_max[i] = 1e3;
+        d.qd_max[i] = p.cfg.wheel_speed_max_rad_s;
+        d.torque_max[i] = p.cfg.wheel_torque_max_nm;
+    }
+    for i in 0..7 {
+        let l = GEN3_POSITION_LIMITS[i].unwrap_or(1e3);
+        d.q_min[4 + i] = -l;
+        d.q_max[4 + i] = l;
+        d.qd_max[4 + i] = GEN3_VELOCITY_LIMITS[i];
+        d.torque_max[4 + i] = GEN3_EFFORT_LIMITS[i];
+    }
+    d
+}
+
+/// Fills the plant's JointState.
+pub fn fill_state(p: &mut Plant, s: &mut JointState, measured_f: &nalgebra::Vector3<f64>) {
+    s.count = PLANT_DOF;
+    s.wrench_count = 3;
+    for i in 0..4 {
+        s.q[i] = p.wheel_angle[i];
+        s.qd[i] = p.v[i];
+    }
+    for i in 0..7 {
+        s.q[4 + i] = p.q[3 + i];
+        s.qd[4 + i] = p.v[4 + i];
+    }
+    s.wrench = [measured_f.x, measured_f.y, measured_f.z, 0.0, 0.0, 0.0];
+    s.base_pose = p.base_pose();
+}
+
+/// The plant process: simulation + ports.
+pub struct PlantProcess {
+    pub plant: Plant,
+    pub gate: CommandGate,
+    _descriptor_pub: Pub<DeviceDescriptor>,
+    state_pub: Pub<JointState>,
+    truth_pub: Pub<GroundTruth>,
+    command_sub: Sub<JointCommand>,
+    pub status: StatusReporter,
+    state: JointState,
+    truth: GroundTruth,
+    seq: u64,
+    max_dt_s: f64,
+}
+
+impl PlantProcess {
+    pub fn open(
+        plant: Plant,
+        ports: &Ports,
+        rate_hz: f64,
+        command_timeout_ns: u64,
+    ) -> Result<Self, String> {
+        let n = &ports.names;
+        let e = |e: PortError| e.to_string();
+        let s = |e: tandem_ipc::NameError| e.to_string();
+        let desc_pub = ports
+            .publisher::<DeviceDescriptor>(&n.plant_descriptor().map_err(s)?, ChannelKind::Latched)
+            .map_err(e)?;
+        publish(
+            &desc_pub,
+            &descriptor(&plant, rate_hz, tandem_runtime::clock::monotonic_ns()),
+        );
+        let state_pub = ports
+            .publisher(&n.plant_state().map_err(s)?, ChannelKind::State)
+            .map_err(e)?;
+        let truth_pub = ports
+            .publisher(&n.plant_truth().map_err(s)?, ChannelKind::Stream)
+            .map_err(e)?;
+        let command_sub = ports
+            .subscriber(&n.plant_command().map_err(s)?, ChannelKind::Command)
+            .map_err(e)?;
+        let mut status = StatusReporter::open(ports, "tandem-plant", source::PLANT).map_err(e)?;
+        status.record.lifecycle = tandem_ipc::lifecycle::ACTIVE;
+        let c = &plant.cfg;
+        let gate = CommandGate::new(
+            c.wheel_mode,
+            c.wheel_speed_max_rad_s,
+            c.wheel_torque_max_nm,
+            command_timeout_ns,
+        );
+        Ok(Self {
+            plant,
+            gate,
+            _descriptor_pub: desc_pub,
+            state_pub,
+            truth_pub,
+            command_sub,
+            status,
+            state: JointState::zeroed(),
+            truth: GroundTruth::zeroed(),
+            seq: 0,
+            max_dt_s: 5.0 / rate_hz,
+        })
+    }
+}
+
+impl CycleTask for PlantProcess {
+    fn step(&mut self, c: &Cycle, m: &mut LoopMetrics) -> LoopControl {
+        // 1. commands and watchdog
+        let gate = &mut self.gate;
+        let received = drain(&self.command_sub, |cmd| gate.accept(cmd, c.now_ns, m));
+        m.samples_received += received;
+        m.samples_rejected = self.gate.counters.commands_rejected;
+        let in_safe = self.gate.update(c.now_ns, m);
+        let input = if in_safe {
+            safe_input(&self.plant)
+        } else {
+            self.gate.input
+        };
+        // 2. simulate (a long pause is not integrated in one jump)
+        let dt = c.dt_s.clamp(0.0, self.max_dt_s);
+        if dt > 0.0 {
+            self.plant.step(&input, dt);
+        }
+        // 3. publish state and ground truth
+        let p = &mut self.plant;
+        let f_meas = p.ft.measure(&p.f_ee);
+        fill_state(p, &mut self.state, &f_meas);
+        self.seq += 1;
+        let mut h = Header::valid(self.seq, c.now_ns, source::PLANT);
+        if !p.is_finite() {
+            h.flags &= !flags::VALID;
+        }
+        if in_safe {
+            h.flags |= flags::SAFE_STATE;
+        }
+        self.state.header = h;
+        let t = &mut self.truth;
+        t.header = h;
+        t.x_ee = [p.x_ee.x, p.x_ee.y, p.x_ee.z];
+        t.mp_pose = p.base_pose();
+        t.door_angle = p.door.angle;
+        t.contact_force = [p.f_ee.x, p.f_ee.y, p.f_ee.z];
+        t.collisions = p.obstacle.collisions;
+        t.in_collision = p.obstacle.in_collision as u32;
+        t.in_contact = p.grasp.grasped as u32;
+        t.sim_time_s = p.time_s;
+        if !publish(&self.state_pub, &self.state) {
+            self.gate.counters.publish_failures += 1;
+        }
+        if !publish(&self.truth_pub, &self.truth) {
+            self.gate.counters.publish_failures += 1;
+        }
+        LoopControl::Continue
+    }
+
+    fn housekeeping(&mut self, c: &Cycle, m: &mut LoopMetrics, overruns: u64) -> LoopControl {
+        let r = &mut self.status.record;
+        r.state_flags = if self.gate.in_safe {
+            flags::SAFE_STATE
+        } else {
+            0
+        };
+        r.extra[0] = self.plant.door.angle;
+        r.extra[1] = self.plant.obstacle.collisions as f64;
+        r.extra[2] = self.plant.f_ee.norm();
+        self.status.publish(c.now_ns, m, overruns);
+        LoopControl::Continue
+    }
+}
+
+/// The `extra["plant"]` object of the exit summary.
+pub fn summary_json(p: &PlantProcess) -> serde_json::Value {
+    let pl = &p.plant;
+    let c = &p.gate.counters;
+    serde_json::json!({
+        "door_angle_rad": pl.door.angle,
+        "door_angle_max_rad": pl.max_door_angle,
+        "door_latched": pl.door.latched,
+        "collisions": pl.obstacle.collisions,
+        "cycles_in_collision": pl.obstacle.cycles_in_collision,
+        "max_penetration_m": pl.obstacle.max_depth_m,
+        "grasps": pl.grasp.grasps,
+        "grasp_releases": pl.grasp.releases,
+        "commands_applied": c.commands_applied,
+        "commands_rejected": c.commands_rejected,
+        "commands_clamped": c.commands_clamped,
+        "safe_entries": c.safe_entries,
+        "cycles_in_safe": c.cycles_in_safe,
+        "publish_failures": c.publish_failures,
+        "max_f_ee_n": pl.max_force_n,
+        "limit_hits": pl.limit_hits,
+        "model_errors": pl.model_errors,
+        "final_x_ee_m": [pl.x_ee.x, pl.x_ee.y, pl.x_ee.z],
+        "final_mp_pose": pl.base_pose(),
+        "sim_time_s": pl.time_s,
+    })
+}
