@@ -20,7 +20,17 @@ pub struct ControllerConfig {
     pub profile: String,
     /// Impedances assumed by `tandem check`'s delay-stability analysis.
     pub analysis: AnalysisInputs,
+    /// Robot-site mode of `seed000`: `teleop` (dual-user teleoperation) or `tracking` (the
+    /// Sec. VI-B trajectory experiments, no operators; needs a profile with `[trajectory]`).
+    pub mode: String,
+    /// Tracking scenario 1, 2 or 3 (Sec. VI-B); used in `mode = "tracking"`.
+    pub scenario: u8,
+    /// Execute the tertiary (manipulability) task (35).
+    pub tertiary: bool,
 }
+
+/// Robot-site modes of `seed000`.
+pub const MODES: [&str; 2] = ["teleop", "tracking"];
 
 impl Default for ControllerConfig {
     fn default() -> Self {
@@ -28,6 +38,9 @@ impl Default for ControllerConfig {
             law: "joint-pd".into(),
             profile: "stable".into(),
             analysis: AnalysisInputs::default(),
+            mode: "teleop".into(),
+            scenario: 1,
+            tertiary: true,
         }
     }
 }
@@ -44,6 +57,20 @@ impl ControllerConfig {
                 "controller.law",
                 format!("{:?}", cfg.law),
                 format!("one of {LAWS:?}"),
+            ));
+        }
+        if !MODES.contains(&cfg.mode.as_str()) {
+            return Err(ConfigError::new(
+                "controller.mode",
+                format!("{:?}", cfg.mode),
+                format!("one of {MODES:?}"),
+            ));
+        }
+        if !(1..=3).contains(&cfg.scenario) {
+            return Err(ConfigError::new(
+                "controller.scenario",
+                cfg.scenario.to_string(),
+                "1, 2 or 3",
             ));
         }
         let gains = if cfg.profile.ends_with(".toml") {
@@ -66,6 +93,46 @@ impl ControllerConfig {
         cfg.analysis
             .validate()
             .map_err(|e| ConfigError::new("controller.analysis", "", e.to_string()))?;
+        if cfg.law == "seed000" {
+            let missing = if cfg.mode == "tracking" {
+                gains.trajectory.is_none().then_some("trajectory")
+            } else if gains.primary.is_none() {
+                Some("primary")
+            } else if gains.secondary.is_none() {
+                Some("secondary")
+            } else if gains.local1.is_none() {
+                Some("local1")
+            } else if gains.local2.is_none() {
+                Some("local2")
+            } else {
+                None
+            };
+            if let Some(sec) = missing {
+                return Err(ConfigError::new(
+                    "controller.profile",
+                    format!("{:?}", cfg.profile),
+                    format!(
+                        "a profile with a [{sec}] section (required by law = \"seed000\", mode = {:?})",
+                        cfg.mode
+                    ),
+                ));
+            }
+        }
         Ok((cfg, gains))
+    }
+
+    /// The seed-000 robot-site options of this section.
+    pub fn robot_options(&self) -> crate::controller::seed000::RobotOptions {
+        use crate::controller::seed000::{Mode, RobotOptions};
+        use crate::laws::trajectory::Scenario;
+        let mode = if self.mode == "tracking" {
+            Mode::Tracking(Scenario::by_number(self.scenario).unwrap_or(Scenario::S1))
+        } else {
+            Mode::Teleop
+        };
+        RobotOptions {
+            mode,
+            tertiary: self.tertiary,
+        }
     }
 }

@@ -6,6 +6,7 @@
 //! [`OperatorController`] and [`RobotController`].
 
 pub mod joint_pd;
+pub mod seed000;
 
 use tandem_ipc::{OperatorPacket, RobotPacket, MAX_JOINTS};
 
