@@ -25,3 +25,80 @@ pub fn send(deployment: &str, command: u32, reason: &str) -> Result<(), String> 
     }
     Ok(())
 }
+
+/// Parses a duration in ms: `80ms`, `0.08s`, `80` (ms).
+pub fn parse_ms(s: &str) -> Result<f64, String> {
+    let t = s.trim();
+    let (num, scale) = if let Some(v) = t.strip_suffix("ms") {
+        (v, 1.0)
+    } else if let Some(v) = t.strip_suffix('s') {
+        (v, 1000.0)
+    } else {
+        (t, 1.0)
+    };
+    let v: f64 = num
+        .trim()
+        .parse()
+        .map_err(|_| format!("{s:?}: a duration like 80ms, 0.08s or 80"))?;
+    if !v.is_finite() || v < 0.0 {
+        return Err(format!("{s:?}: a non-negative duration"));
+    }
+    Ok(v * scale)
+}
+
+/// `tandem relay set`: changes one relay direction at runtime; returns the relay's answer.
+pub fn relay_set(
+    deployment: &str,
+    direction: &str,
+    delay_ms: Option<f64>,
+    jitter_ms: Option<f64>,
+    loss: Option<f64>,
+) -> Result<String, String> {
+    use tandem_ipc::{RelaySet, RelaySetReply};
+    let dir = match direction {
+        "t1" => 1,
+        "t2" => 2,
+        d => {
+            return Err(format!(
+                "--direction {d:?}: t1 (operator→robot) or t2 (robot→operator)"
+            ))
+        }
+    };
+    let ports = Ports::open(deployment, &format!("tandem-cli-{}", std::process::id()))
+        .map_err(|e| e.to_string())?;
+    let client = ports
+        .node
+        .service_builder(&ports.names.relay_control().map_err(|e| e.to_string())?)
+        .request_response::<RelaySet, RelaySetReply>()
+        .max_servers(1)
+        .max_clients(4)
+        .open_or_create()
+        .map_err(|e| format!("relay control service: {e:?}"))?
+        .client_builder()
+        .create()
+        .map_err(|e| format!("relay control client: {e:?}"))?;
+    let mut r = RelaySet::zeroed();
+    r.header = Header::valid(1, tandem_runtime::clock::monotonic_ns(), source::CLI);
+    r.direction = dir;
+    r.delay_ms = delay_ms.unwrap_or(f64::NAN);
+    r.jitter_ms = jitter_ms.unwrap_or(f64::NAN);
+    r.loss = loss.unwrap_or(f64::NAN);
+    let pending = client.send_copy(r).map_err(|e| format!("send: {e:?}"))?;
+    let t = std::time::Instant::now();
+    while t.elapsed() < std::time::Duration::from_secs(3) {
+        if let Ok(Some(reply)) = pending.receive() {
+            let m = &reply.payload().message;
+            let end = m.iter().position(|&b| b == 0).unwrap_or(m.len());
+            let msg = String::from_utf8_lossy(&m[..end]).into_owned();
+            return if reply.payload().applied == 1 {
+                Ok(msg)
+            } else {
+                Err(format!("relay refused: {msg}"))
+            };
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    Err(format!(
+        "no answer from the relay of deployment {deployment} within 3 s (is it running?)"
+    ))
+}

@@ -71,10 +71,36 @@ enum Cmd {
         #[arg(long, default_value = "operator request")]
         reason: String,
     },
+    /// Change the relay of a running deployment without restart.
+    Relay {
+        #[command(subcommand)]
+        cmd: RelayCmd,
+    },
     /// Clear a latched e-stop.
     Reset {
         #[arg(long, default_value = "door-opening-delay")]
         deployment: String,
+    },
+}
+
+#[derive(Subcommand)]
+enum RelayCmd {
+    /// Set delay, jitter or loss of one direction (applies from the next sample).
+    Set {
+        #[arg(long, default_value = "door-opening-delay")]
+        deployment: String,
+        /// t1 (operator→robot) or t2 (robot→operator).
+        #[arg(long)]
+        direction: String,
+        /// Constant delay, e.g. 80ms.
+        #[arg(long)]
+        delay: Option<String>,
+        /// Jitter spread, e.g. 5ms (0 removes jitter).
+        #[arg(long)]
+        jitter: Option<String>,
+        /// Bernoulli loss probability 0..1 (0 removes loss).
+        #[arg(long)]
+        loss: Option<f64>,
     },
 }
 
@@ -188,6 +214,22 @@ fn run(cli: Cli) -> Result<bool, String> {
         Cmd::Estop { deployment, reason } => {
             control::send(&deployment, tandem_ipc::control_command::ESTOP, &reason)?;
             println!("e-stop sent to {deployment}");
+            Ok(true)
+        }
+        Cmd::Relay {
+            cmd:
+                RelayCmd::Set {
+                    deployment,
+                    direction,
+                    delay,
+                    jitter,
+                    loss,
+                },
+        } => {
+            let delay = delay.as_deref().map(control::parse_ms).transpose()?;
+            let jitter = jitter.as_deref().map(control::parse_ms).transpose()?;
+            let msg = control::relay_set(&deployment, &direction, delay, jitter, loss)?;
+            println!("relay of {deployment}: {msg}");
             Ok(true)
         }
         Cmd::Reset { deployment } => {

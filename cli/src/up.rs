@@ -97,7 +97,8 @@ fn bin_dir(opts: &UpOptions) -> Result<PathBuf, String> {
     if missing {
         if let Ok(cargo) = std::env::var("CARGO") {
             let mut cmd = Command::new(cargo);
-            cmd.args(["build", "--workspace", "--bins"]).current_dir(env!("CARGO_MANIFEST_DIR"));
+            cmd.args(["build", "--workspace", "--bins"])
+                .current_dir(env!("CARGO_MANIFEST_DIR"));
             if dir.ends_with("release") {
                 cmd.arg("--release");
             }
@@ -187,6 +188,39 @@ fn stop_process(p: &mut Proc) {
     if let Ok(status) = p.child.wait() {
         p.exited = true;
         p.exit_code = status.code();
+    }
+}
+
+/// Removes the per-prefix global management segment iceoryx2 0.10 creates on first use and never
+/// removes (`<prefix><hash>_node.*.global_mgmt` in `/dev/shm`), once no node of the deployment is
+/// alive any more. Everything else iceoryx2 cleans up itself when its nodes exit.
+pub fn remove_global_segment(deployment: &str) {
+    let Ok(dep) = tandem_ipc::DeploymentName::new(deployment) else {
+        return;
+    };
+    let names = tandem_ipc::ServiceNames::new(dep.clone());
+    let Ok(config) = names.iceoryx_config() else {
+        return;
+    };
+    let mut alive = 0usize;
+    let listed = iceoryx2::node::Node::<tandem_runtime::ports::Svc>::list(&config, |n| {
+        if !matches!(n, iceoryx2::node::NodeState::Dead(_)) {
+            alive += 1;
+        }
+        iceoryx2::prelude::CallbackProgression::Continue
+    });
+    if listed.is_err() || alive > 0 {
+        return;
+    }
+    let prefix = dep.resource_prefix();
+    let Ok(rd) = std::fs::read_dir("/dev/shm") else {
+        return;
+    };
+    for e in rd.flatten() {
+        let n = e.file_name().to_string_lossy().into_owned();
+        if n.starts_with(&prefix) && n.ends_with(".global_mgmt") {
+            let _ = std::fs::remove_file(e.path());
+        }
     }
 }
 
@@ -287,6 +321,7 @@ pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
         .iter()
         .find(|p| p.name == "tandem-relay")
         .and_then(|p| p.summary.as_ref());
+    remove_global_segment(&dep.name);
     let leftover = leftover_resources(&dep.name);
     let ok = summaries
         .iter()

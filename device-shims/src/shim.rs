@@ -39,7 +39,8 @@ pub struct ShimCounters {
 pub struct Shim<D: Driver> {
     pub driver: D,
     cfg: ShimConfig,
-    _descriptor_pub: Pub<tandem_ipc::DeviceDescriptor>,
+    descriptor_pub: Pub<tandem_ipc::DeviceDescriptor>,
+    descriptor: tandem_ipc::DeviceDescriptor,
     state_pub: Pub<JointState>,
     command_sub: Sub<JointCommand>,
     state: JointState,
@@ -87,7 +88,8 @@ impl<D: Driver> Shim<D> {
         Ok(Self {
             driver,
             cfg,
-            _descriptor_pub: desc_pub,
+            descriptor_pub: desc_pub,
+            descriptor: d,
             state_pub,
             command_sub,
             state: JointState::zeroed(),
@@ -195,6 +197,15 @@ impl<D: Driver> CycleTask for Shim<D> {
         if wrote.is_err() {
             self.counters.driver_errors += 1;
         }
+        LoopControl::Continue
+    }
+
+    /// Re-announces the descriptor at 10 Hz: a controller that starts (or restarts) after the
+    /// shim learns the device's limits within 100 ms.
+    fn housekeeping(&mut self, c: &Cycle, _m: &mut LoopMetrics, _overruns: u64) -> LoopControl {
+        self.descriptor.header.seq += 1;
+        self.descriptor.header.stamp_ns = c.now_ns;
+        publish(&self.descriptor_pub, &self.descriptor);
         LoopControl::Continue
     }
 }

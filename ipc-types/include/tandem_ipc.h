@@ -376,4 +376,44 @@ struct tandem_ControlRequest {
   uint8_t reason[tandem_NAME_LEN];
 };
 
+/**
+ * A runtime change of one relay direction (`tandem relay set`). NaN fields keep their value.
+ */
+struct tandem_RelaySet {
+  struct tandem_Header header;
+  /**
+   * 1 = T1 (operator→robot), 2 = T2 (robot→operator).
+   */
+  uint32_t direction;
+  uint32_t _reserved;
+  /**
+   * New constant delay, ms (NaN: unchanged).
+   */
+  double delay_ms;
+  /**
+   * New jitter spread, ms (NaN: unchanged; 0 removes jitter).
+   */
+  double jitter_ms;
+  /**
+   * New Bernoulli loss probability (NaN: unchanged; 0 removes loss).
+   */
+  double loss;
+};
+
+/**
+ * The relay's answer to a [`RelaySet`].
+ */
+struct tandem_RelaySetReply {
+  struct tandem_Header header;
+  /**
+   * 1 if applied (from the next sample on), 0 if refused.
+   */
+  uint32_t applied;
+  uint32_t _reserved;
+  /**
+   * Why it was refused, or the new configuration (NUL-padded).
+   */
+  uint8_t message[96];
+};
+
 #endif  /* TANDEM_IPC_H */

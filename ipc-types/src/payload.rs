@@ -284,6 +284,36 @@ pub struct ControlRequest {
     pub reason: [u8; NAME_LEN],
 }
 
+/// A runtime change of one relay direction (`tandem relay set`). NaN fields keep their value.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("tandem.RelaySet.v1")]
+pub struct RelaySet {
+    pub header: Header,
+    /// 1 = T1 (operator→robot), 2 = T2 (robot→operator).
+    pub direction: u32,
+    pub _reserved: u32,
+    /// New constant delay, ms (NaN: unchanged).
+    pub delay_ms: f64,
+    /// New jitter spread, ms (NaN: unchanged; 0 removes jitter).
+    pub jitter_ms: f64,
+    /// New Bernoulli loss probability (NaN: unchanged; 0 removes loss).
+    pub loss: f64,
+}
+
+/// The relay's answer to a [`RelaySet`].
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("tandem.RelaySetReply.v1")]
+pub struct RelaySetReply {
+    pub header: Header,
+    /// 1 if applied (from the next sample on), 0 if refused.
+    pub applied: u32,
+    pub _reserved: u32,
+    /// Why it was refused, or the new configuration (NUL-padded).
+    pub message: [u8; 96],
+}
+
 /// Writes `s` into a NUL-padded fixed field, truncating at a char boundary.
 pub fn write_name(dst: &mut [u8; NAME_LEN], s: &str) {
     *dst = [0; NAME_LEN];
@@ -323,7 +353,9 @@ zeroed!(
     DeviceDescriptor,
     Status,
     GroundTruth,
-    ControlRequest
+    ControlRequest,
+    RelaySet,
+    RelaySetReply
 );
 
 /// Payloads that carry a [`Header`].
@@ -348,5 +380,7 @@ has_header!(
     DeviceDescriptor,
     Status,
     GroundTruth,
-    ControlRequest
+    ControlRequest,
+    RelaySet,
+    RelaySetReply
 );

@@ -3,7 +3,7 @@
 use clap::Parser;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use tandem_ipc::{source, OperatorPacket, RobotPacket};
+use tandem_ipc::{source, OperatorPacket, RelaySet, RelaySetReply, RobotPacket};
 use tandem_relay::impair::{Direction, RelayConfig};
 use tandem_relay::run::Hop;
 use tandem_runtime::ports::Ports;
@@ -41,10 +41,94 @@ fn main() -> ExitCode {
     }
 }
 
+type ControlServer =
+    iceoryx2::port::server::Server<tandem_runtime::ports::Svc, RelaySet, (), RelaySetReply, ()>;
+
 struct Relay {
     t1: Hop<OperatorPacket>,
     t2: Hop<RobotPacket>,
     status: StatusReporter,
+    cfg: RelayConfig,
+    control: ControlServer,
+    changes: u64,
+}
+
+impl Relay {
+    /// Applies a runtime change to one direction (from the next sample on).
+    fn apply(&mut self, r: &RelaySet) -> Result<String, String> {
+        let (dir, name) = match r.direction {
+            1 => (Direction::T1, "t1"),
+            2 => (Direction::T2, "t2"),
+            d => return Err(format!("direction = {d}: 1 (t1) or 2 (t2)")),
+        };
+        let mut c = self.cfg.direction(dir).clone();
+        if r.delay_ms.is_finite() {
+            c.delay_ms = r.delay_ms;
+        }
+        if r.jitter_ms.is_finite() {
+            c.jitter = if r.jitter_ms > 0.0 {
+                Some(tandem_relay::JitterConfig {
+                    ms: r.jitter_ms,
+                    ..c.jitter.unwrap_or(tandem_relay::JitterConfig {
+                        ms: 0.0,
+                        distribution: Default::default(),
+                        correlation: 0.0,
+                    })
+                })
+            } else {
+                None
+            };
+        }
+        if r.loss.is_finite() {
+            c.loss = if r.loss > 0.0 {
+                Some(tandem_relay::LossConfig::Bernoulli { p: r.loss })
+            } else {
+                None
+            };
+        }
+        c.validate()
+            .map_err(|e| e.with_scope(dir.scope()).to_string())?;
+        match dir {
+            Direction::T1 => self.t1.link.reconfigure(&c),
+            Direction::T2 => self.t2.link.reconfigure(&c),
+        }
+        .map_err(|e| e.with_scope(dir.scope()).to_string())?;
+        let msg = format!(
+            "{name}: delay {} ms, jitter {:?} ms, loss {:?}",
+            c.delay_ms,
+            c.jitter.map(|j| j.ms),
+            c.loss
+        );
+        match dir {
+            Direction::T1 => self.cfg.t1 = c,
+            Direction::T2 => self.cfg.t2 = c,
+        }
+        self.changes += 1;
+        Ok(msg)
+    }
+
+    fn serve_control(&mut self, now_ns: u64) {
+        while let Ok(Some(req)) = self.control.receive() {
+            let r = *req.payload();
+            let result = self.apply(&r);
+            let mut reply = RelaySetReply::zeroed();
+            reply.header = tandem_ipc::Header::valid(r.header.seq, now_ns, source::RELAY);
+            let text = match &result {
+                Ok(m) => {
+                    tracing::info!("relay set: {m}");
+                    reply.applied = 1;
+                    m.clone()
+                }
+                Err(e) => {
+                    tracing::warn!("relay set refused: {e}");
+                    e.clone()
+                }
+            };
+            let n = text.len().min(reply.message.len() - 1);
+            reply.message[..n].copy_from_slice(&text.as_bytes()[..n]);
+            let _ = req.send_copy(reply);
+        }
+    }
 }
 
 impl CycleTask for Relay {
@@ -61,6 +145,7 @@ impl CycleTask for Relay {
         e[2] = self.t1.link.len() as f64;
         e[3] = self.t2.link.len() as f64;
         self.status.publish(c.now_ns, m, overruns);
+        self.serve_control(c.now_ns);
         LoopControl::Continue
     }
 }
@@ -99,6 +184,19 @@ fn run(args: Args) -> Result<(), String> {
         t2: Hop::open(&ports, &cfg, Direction::T2, dep.rate_hz)?,
         status: StatusReporter::open(&ports, "tandem-relay", source::RELAY)
             .map_err(|e| e.to_string())?,
+        control: ports
+            .node
+            .service_builder(&ports.names.relay_control().map_err(|e| e.to_string())?)
+            .request_response::<RelaySet, RelaySetReply>()
+            .max_servers(1)
+            .max_clients(4)
+            .open_or_create()
+            .map_err(|e| format!("relay control service: {e:?}"))?
+            .server_builder()
+            .create()
+            .map_err(|e| format!("relay control server: {e:?}"))?,
+        cfg: cfg.clone(),
+        changes: 0,
     };
     relay.status.record.lifecycle = tandem_ipc::lifecycle::ACTIVE;
     let rt_report = rt::setup(&dep.rt).map_err(|e| e.to_string())?;

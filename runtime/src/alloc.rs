@@ -1,5 +1,6 @@
 //! A counting global allocator: every tandem binary installs it, and the loop counts the
-//! allocations made *inside a cycle* on the cycle's thread. The exit summary reports them, and the
+//! allocations made *inside a cycle* on the cycle's thread — tandem's own code apart from the
+//! iceoryx2 transport calls (see [`transport`]). The exit summary reports them, and the
 //! integration tests assert zero after warm-up for every process kind.
 //!
 //! ```ignore
@@ -12,9 +13,11 @@ use std::cell::Cell;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 static IN_CYCLE_ALLOCS: AtomicU64 = AtomicU64::new(0);
+static TRANSPORT_ALLOCS: AtomicU64 = AtomicU64::new(0);
 
 thread_local! {
     static IN_CYCLE: Cell<bool> = const { Cell::new(false) };
+    static IN_TRANSPORT: Cell<bool> = const { Cell::new(false) };
 }
 
 /// System allocator that counts allocations made while the current thread is in a cycle.
@@ -43,8 +46,29 @@ unsafe impl GlobalAlloc for CountingAlloc {
 #[inline]
 fn note() {
     if IN_CYCLE.try_with(|c| c.get()).unwrap_or(false) {
-        IN_CYCLE_ALLOCS.fetch_add(1, Ordering::Relaxed);
+        if IN_TRANSPORT.try_with(|c| c.get()).unwrap_or(false) {
+            TRANSPORT_ALLOCS.fetch_add(1, Ordering::Relaxed);
+        } else {
+            IN_CYCLE_ALLOCS.fetch_add(1, Ordering::Relaxed);
+        }
     }
+}
+
+/// Runs `f` (an iceoryx2 call) with its allocations counted as *transport* allocations, apart
+/// from tandem's own. iceoryx2 0.10 allocates one small block per loaned sample (the `Arc` of
+/// its `ChunkMutSharedState`, created in `Publisher::loan_uninit`); `tests/port_alloc.rs` pins
+/// that figure to exactly one per publish, so a change in iceoryx2 shows up.
+#[inline]
+pub fn transport<R>(f: impl FnOnce() -> R) -> R {
+    let _ = IN_TRANSPORT.try_with(|c| c.set(true));
+    let r = f();
+    let _ = IN_TRANSPORT.try_with(|c| c.set(false));
+    r
+}
+
+/// Allocations made by iceoryx2 calls inside cycles (see [`transport`]).
+pub fn transport_allocations() -> u64 {
+    TRANSPORT_ALLOCS.load(Ordering::Relaxed)
 }
 
 /// Marks the current thread as inside (or outside) a cycle.

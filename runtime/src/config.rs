@@ -210,7 +210,11 @@ impl DeploymentConfig {
         }
         if let Some(d) = self.duration_s {
             if !(d.is_finite() && d > 0.0) {
-                return Err(ConfigError::new("duration_s", d.to_string(), "a positive number of seconds"));
+                return Err(ConfigError::new(
+                    "duration_s",
+                    d.to_string(),
+                    "a positive number of seconds",
+                ));
             }
         }
         if !(1..=99).contains(&self.rt.priority) {

@@ -35,8 +35,10 @@ pub const WARMUP_CYCLES: u64 = 100;
 pub struct LoopOutcome {
     pub cycles: u64,
     pub overruns: u64,
-    /// Allocations inside cycles after warm-up.
+    /// tandem's allocations inside cycles after warm-up (must be 0).
     pub cycle_allocations: u64,
+    /// iceoryx2's allocations inside cycles after warm-up (one per published sample in 0.10).
+    pub transport_allocations: u64,
     /// True if a signal stopped the loop (rather than the step or the cycle limit).
     pub signalled: bool,
 }
@@ -98,7 +100,10 @@ pub fn run_loop<C: Clock, T: CycleTask>(
             skipped,
         };
         if index == WARMUP_CYCLES {
-            allocs_at_warmup = Some(alloc::in_cycle_allocations());
+            allocs_at_warmup = Some((
+                alloc::in_cycle_allocations(),
+                alloc::transport_allocations(),
+            ));
         }
         alloc::set_in_cycle(true);
         let ctl = task.step(&cycle, metrics);
@@ -110,17 +115,23 @@ pub fn run_loop<C: Clock, T: CycleTask>(
             break;
         }
         if every > 0
-            && index % every == 0
+            && index.is_multiple_of(every)
             && task.housekeeping(&cycle, metrics, pacer.overruns) == LoopControl::Stop
         {
             break;
         }
     }
-    let cycle_allocations = allocs_at_warmup.map_or(0, |a| alloc::in_cycle_allocations() - a);
+    let (cycle_allocations, transport_allocations) = allocs_at_warmup.map_or((0, 0), |(a, t)| {
+        (
+            alloc::in_cycle_allocations() - a,
+            alloc::transport_allocations() - t,
+        )
+    });
     LoopOutcome {
         cycles: index,
         overruns: pacer.overruns,
         cycle_allocations,
+        transport_allocations,
         signalled,
     }
 }

@@ -152,13 +152,15 @@ impl Ports {
     }
 }
 
-/// Publishes a copy of `value` (loan, write, send: no heap allocation). Returns false on failure.
+/// Publishes a copy of `value` (loan, write, send). iceoryx2 0.10 makes one small heap
+/// allocation per loan; it is counted as a transport allocation (see [`crate::alloc::transport`]).
+/// Returns false on failure.
 #[inline]
 pub fn publish<T: Debug + Copy + ZeroCopySend + 'static>(p: &Pub<T>, value: &T) -> bool {
-    match p.loan_uninit() {
+    crate::alloc::transport(|| match p.loan_uninit() {
         Ok(s) => s.write_payload(*value).send().is_ok(),
         Err(_) => false,
-    }
+    })
 }
 
 /// Hands every pending sample to `f`, oldest first; returns how many were received.

@@ -16,8 +16,11 @@ pub struct ProcessSummary {
     pub samples_received: u64,
     pub samples_rejected: u64,
     pub watchdog_trips: u64,
-    /// Allocations made inside cycles after warm-up (must be 0).
+    /// tandem's allocations inside cycles after warm-up (must be 0).
     pub cycle_allocations: u64,
+    /// iceoryx2's allocations inside cycles after warm-up (one per published sample in 0.10).
+    #[serde(default)]
+    pub transport_allocations: u64,
     pub period_error_ns: PercentilesDe,
     pub compute_ns: PercentilesDe,
     pub input_age_ns: PercentilesDe,
@@ -65,6 +68,7 @@ impl ProcessSummary {
             samples_rejected: metrics.samples_rejected,
             watchdog_trips: metrics.watchdog_trips,
             cycle_allocations: outcome.cycle_allocations,
+            transport_allocations: outcome.transport_allocations,
             period_error_ns: metrics.period_error().into(),
             compute_ns: metrics.compute().into(),
             input_age_ns: metrics.input_age().into(),

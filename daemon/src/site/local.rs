@@ -154,10 +154,14 @@ impl<C: OperatorController> CycleTask for LocalSite<C> {
                     d.descriptor = Some(*desc);
                 }
             });
-            if let Some(desc) = &d.descriptor {
-                d.track.limits = Limits::physical(desc.dof);
-            }
-            let fresh = d.track.poll(&d.state_sub, now, m) && d.descriptor.is_some();
+            // until the shim has announced the device, its states cannot be checked: leave them
+            let Some(desc) = &d.descriptor else {
+                din.fresh = false;
+                all_fresh = false;
+                continue;
+            };
+            d.track.limits = Limits::physical(desc.dof);
+            let fresh = d.track.poll(&d.state_sub, now, m);
             let s = &d.track.latest;
             din.dof = s.count as usize;
             din.q = s.q;
@@ -183,11 +187,10 @@ impl<C: OperatorController> CycleTask for LocalSite<C> {
         // outputs: conditioned, gated by each device's lifecycle
         for (k, slot) in self.devices.iter_mut().enumerate() {
             let Some(d) = slot else { continue };
-            let dof = d.track.latest.count as usize;
-            let limit = d
-                .descriptor
-                .map(|x| x.torque_max)
-                .unwrap_or([0.0; MAX_JOINTS]);
+            // nothing to command before the device is announced
+            let Some(desc) = d.descriptor else { continue };
+            let dof = desc.dof as usize;
+            let limit = desc.torque_max;
             d.seq += 1;
             d.cmd.header = Header::valid(d.seq, now, source::DAEMON_LOCAL);
             d.cmd.count = dof as u32;
