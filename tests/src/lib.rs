@@ -31,7 +31,10 @@ pub fn bin_dir() -> PathBuf {
 
 /// Runs `tandem ARGS…` and returns its output.
 pub fn tandem(args: &[&str]) -> Output {
-    Command::new(bin_dir().join("tandem")).args(args).output().expect("run tandem")
+    Command::new(bin_dir().join("tandem"))
+        .args(args)
+        .output()
+        .expect("run tandem")
 }
 
 /// A deployment name unique to this test process and `tag`.
@@ -43,7 +46,10 @@ pub fn unique_name(tag: &str) -> String {
 pub fn json(out: &Output) -> serde_json::Value {
     let text = String::from_utf8_lossy(&out.stdout);
     serde_json::from_str(&text).unwrap_or_else(|e| {
-        panic!("not JSON ({e}): stdout={text}\nstderr={}", String::from_utf8_lossy(&out.stderr))
+        panic!(
+            "not JSON ({e}): stdout={text}\nstderr={}",
+            String::from_utf8_lossy(&out.stderr)
+        )
     })
 }
 

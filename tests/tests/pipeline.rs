@@ -3,12 +3,22 @@
 
 use tandem_tests::{json, process, tandem, unique_name};
 
-const PROCESSES: [&str; 6] =
-    ["tandem-plant", "tandem-shim-phantom", "tandem-shim-quanser", "tandem-relay", "tandemd-remote", "tandemd-local"];
+const PROCESSES: [&str; 6] = [
+    "tandem-plant",
+    "tandem-shim-phantom",
+    "tandem-shim-quanser",
+    "tandem-relay",
+    "tandemd-remote",
+    "tandemd-local",
+];
 
 fn check_report(r: &serde_json::Value, secs: f64) {
     assert_eq!(r["ok"], true, "deployment not ok: {r:#}");
-    assert_eq!(r["leftover_resources"].as_array().map(Vec::len), Some(0), "resources left: {r:#}");
+    assert_eq!(
+        r["leftover_resources"].as_array().map(Vec::len),
+        Some(0),
+        "resources left: {r:#}"
+    );
     for name in PROCESSES {
         let p = process(r, name);
         assert_eq!(p["exit_code"], 0, "{name} exit code: {p:#}");
@@ -23,7 +33,10 @@ fn check_report(r: &serde_json::Value, secs: f64) {
             (cycles + overruns) / deadlines > 0.98 && (cycles + overruns) / deadlines < 1.01,
             "{name}: {cycles} cycles + {overruns} overruns in {dur} s"
         );
-        assert_eq!(s["cycle_allocations"], 0, "{name} allocated inside cycles: {s:#}");
+        assert_eq!(
+            s["cycle_allocations"], 0,
+            "{name} allocated inside cycles: {s:#}"
+        );
     }
 }
 
@@ -39,14 +52,23 @@ fn default_deployment_runs_at_1khz_with_configured_delays_and_cleans_up() {
         let d = &r[dir];
         assert_eq!(d["configured_ms"], configured);
         let p50 = d["measured_p50_ms"].as_f64().unwrap();
-        assert!((p50 - configured).abs() <= 1.0, "{dir}: median {p50} ms vs {configured} ms");
+        assert!(
+            (p50 - configured).abs() <= 1.0,
+            "{dir}: median {p50} ms vs {configured} ms"
+        );
         assert!(d["delivered"].as_u64().unwrap() > 2000, "{dir}: {d}");
     }
     // the sites exchanged packets and ran their laws
     for site in ["tandemd-local", "tandemd-remote"] {
         let s = &process(&r, site)["summary"];
-        assert!(s["extra"]["law_activations"].as_u64().unwrap() >= 1, "{site}: {s:#}");
-        assert!(s["samples_received"].as_u64().unwrap() > 3000, "{site}: {s:#}");
+        assert!(
+            s["extra"]["law_activations"].as_u64().unwrap() >= 1,
+            "{site}: {s:#}"
+        );
+        assert!(
+            s["samples_received"].as_u64().unwrap() > 3000,
+            "{site}: {s:#}"
+        );
     }
 }
 
@@ -66,8 +88,14 @@ fn two_deployments_at_once_do_not_interfere() {
         let local = &process(&r, "tandemd-local")["summary"];
         let t1_received = relay["extra"]["t1"]["received"].as_f64().unwrap();
         let local_cycles = local["cycles"].as_f64().unwrap();
-        assert!(t1_received <= local_cycles * 1.001 + 5.0, "relay t1 received {t1_received} > local cycles {local_cycles}");
-        assert!(t1_received >= local_cycles * 0.9, "relay t1 received {t1_received} of {local_cycles}");
+        assert!(
+            t1_received <= local_cycles * 1.001 + 5.0,
+            "relay t1 received {t1_received} > local cycles {local_cycles}"
+        );
+        assert!(
+            t1_received >= local_cycles * 0.9,
+            "relay t1 received {t1_received} of {local_cycles}"
+        );
     }
 }
 
@@ -76,11 +104,26 @@ fn up_json_has_the_documented_fields() {
     let name = unique_name("json");
     let out = tandem(&["up", "--duration", "2", "--json", "--name", &name]);
     let r = json(&out);
-    for k in ["deployment", "duration_s", "processes", "relay_t1", "relay_t2", "leftover_resources", "ok"] {
+    for k in [
+        "deployment",
+        "duration_s",
+        "processes",
+        "relay_t1",
+        "relay_t2",
+        "leftover_resources",
+        "ok",
+    ] {
         assert!(r.get(k).is_some(), "missing {k}");
     }
     let s = &process(&r, "tandemd-local")["summary"];
-    for k in ["cycles", "overruns", "samples_received", "samples_rejected", "period_error_ns", "cycle_allocations"] {
+    for k in [
+        "cycles",
+        "overruns",
+        "samples_received",
+        "samples_rejected",
+        "period_error_ns",
+        "cycle_allocations",
+    ] {
         assert!(s.get(k).is_some(), "summary missing {k}: {s:#}");
     }
     assert_eq!(r["deployment"], name.as_str());
@@ -96,11 +139,22 @@ fn check_rejects_a_bad_config_naming_the_field() {
     let out = tandem(&["check", bad.to_str().unwrap()]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("device[1].model") && err.contains("falcon") && err.contains("phantom"), "{err}");
+    assert!(
+        err.contains("device[1].model") && err.contains("falcon") && err.contains("phantom"),
+        "{err}"
+    );
     let ok = tandem(&["check"]);
-    assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
 }
 
 fn tandem_cli_default() -> String {
-    std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/door-opening-delay.toml")).unwrap()
+    std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../config/door-opening-delay.toml"
+    ))
+    .unwrap()
 }
