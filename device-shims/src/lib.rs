@@ -6,6 +6,7 @@
 //! ([`sim`] has the simulated ones).
 
 pub mod driver;
+pub mod plugin;
 pub mod shim;
 pub mod sim;
 

@@ -1,13 +1,20 @@
-//! `tandem-shim`: serves one local device of a deployment (simulated, or a driver plug-in).
+//! `tandem-shim`: serves one local device of a deployment (simulated device + operator, or a
+//! driver plug-in through the C ABI of `include/tandem_driver.h`).
 
 use clap::Parser;
-use std::path::PathBuf;
+use nalgebra::SVector;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use tandem_ipc::source;
+use tandem_model::{Pantograph, Phantom};
+use tandem_runtime::config::{ConfigError, DeviceConfig};
 use tandem_runtime::ports::Ports;
 use tandem_runtime::{alloc, clock::WallClock, cycle, rt, signals::Signals, Clock};
 use tandem_runtime::{DeploymentConfig, LoopMetrics, Pacer, ProcessSummary};
-use tandem_shim::sim::{SimJointDevice, SimJointParams};
+use tandem_shim::plugin::PluginDriver;
+use tandem_shim::sim::haptic::{PANTOGRAPH_GUESS, PHANTOM_GUESS};
+use tandem_shim::sim::scenario::{script_for_task, SimDeviceParams};
+use tandem_shim::sim::{pantograph_info, phantom_info, HapticModel, Script, SimHaptic};
 use tandem_shim::{Driver, Shim, ShimConfig};
 
 #[global_allocator]
@@ -28,6 +35,9 @@ struct Args {
     /// Stop after this many seconds (default: run until SIGTERM/SIGINT).
     #[arg(long)]
     duration: Option<f64>,
+    /// Driver plug-in (.so) to use instead of the entry's `driver`.
+    #[arg(long)]
+    driver: Option<PathBuf>,
 }
 
 fn main() -> ExitCode {
@@ -41,8 +51,42 @@ fn main() -> ExitCode {
     }
 }
 
+fn sim_device<M: HapticModel<N>, const N: usize>(
+    model: M,
+    info: tandem_shim::sim::haptic::HapticInfo,
+    guess: [f64; N],
+    dep: &DeploymentConfig,
+    dev: &DeviceConfig,
+    index: usize,
+    dir: &Path,
+) -> Result<SimHaptic<M, N>, String> {
+    let params = SimDeviceParams::from_table(&dev.params, &format!("device[{index}].params"))
+        .map_err(|e| e.to_string())?;
+    let script = match script_for_task(&dep.scenario, &dev.task, dir).map_err(|e| e.to_string())? {
+        Some((c, path)) => Script::<N>::from_config(&c, &path).map_err(|e| e.to_string())?,
+        None => {
+            let guess_q = SVector::<f64, N>::from_column_slice(&guess);
+            let home = model.fk(&guess_q).map_err(|e| e.to_string())?;
+            Script::hold(home, home)
+        }
+    };
+    SimHaptic::new(
+        model,
+        &params.operator,
+        script,
+        info,
+        SVector::<f64, N>::from_column_slice(&guess),
+    )
+    .map_err(|e| format!("device[{index}]: {e}"))
+}
+
 fn run(args: Args) -> Result<(), String> {
     let dep = DeploymentConfig::load(&args.config).map_err(|e| e.to_string())?;
+    let dir = args
+        .config
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default();
     let (index, dev) = dep
         .devices
         .iter()
@@ -55,31 +99,86 @@ fn run(args: Args) -> Result<(), String> {
                 args.device
             )
         })?;
-    if dev.driver != "sim" {
-        return Err(format!("device[{index}].driver = {:?}: driver plug-ins are not available in this build; use \"sim\"", dev.driver));
-    }
     let process = format!("tandem-shim-{}", dev.name);
-    let driver = SimJointDevice::new(SimJointParams::for_model(
-        &dev.model,
-        &dev.name,
-        dep.rate_hz,
-    ));
-    let signals = Signals::install().map_err(|e| e.to_string())?;
-    let ports = Ports::open(&dep.name, &process).map_err(|e| e.to_string())?;
+    let driver_path = match &args.driver {
+        Some(p) => Some(p.display().to_string()),
+        None if dev.driver != "sim" => {
+            let p = Path::new(&dev.driver);
+            Some(if p.is_absolute() {
+                p.display().to_string()
+            } else {
+                dir.join(p).display().to_string()
+            })
+        }
+        None => None,
+    };
     let cfg = ShimConfig {
         device: dev.name.clone(),
         source_id: source::SHIM_BASE + index as u32,
         command_timeout_ns: (dep.watchdog.command_timeout_ms * 1e6) as u64,
     };
+    let ctx = Ctx {
+        args: &args,
+        dep: &dep,
+        process: &process,
+    };
+    match driver_path {
+        Some(path) => {
+            let json = serde_json::to_string(&dev.params).map_err(|e| e.to_string())?;
+            let d = PluginDriver::load(&path, &json).map_err(|e| {
+                ConfigError::new(format!("device[{index}].driver"), path.clone(), e).to_string()
+            })?;
+            serve(d, cfg, &ctx, "plugin")
+        }
+        None => match dev.model.as_str() {
+            "phantom" => {
+                let d = sim_device(
+                    Phantom::default(),
+                    phantom_info(&dev.name, dep.rate_hz),
+                    PHANTOM_GUESS,
+                    &dep,
+                    dev,
+                    index,
+                    &dir,
+                )?;
+                serve(d, cfg, &ctx, "sim-phantom")
+            }
+            _ => {
+                let d = sim_device(
+                    Pantograph::default(),
+                    pantograph_info(&dev.name, dep.rate_hz),
+                    PANTOGRAPH_GUESS,
+                    &dep,
+                    dev,
+                    index,
+                    &dir,
+                )?;
+                serve(d, cfg, &ctx, "sim-pantograph")
+            }
+        },
+    }
+}
+
+struct Ctx<'a> {
+    args: &'a Args,
+    dep: &'a DeploymentConfig,
+    process: &'a str,
+}
+
+fn serve<D: Driver>(driver: D, cfg: ShimConfig, ctx: &Ctx, kind: &str) -> Result<(), String> {
+    let dep = ctx.dep;
+    let signals = Signals::install().map_err(|e| e.to_string())?;
+    let ports = Ports::open(&dep.name, ctx.process).map_err(|e| e.to_string())?;
+    let device = cfg.device.clone();
     let mut shim = Shim::open(driver, cfg, &ports)?;
     let rt_report = rt::setup(&dep.rt).map_err(|e| e.to_string())?;
-    tracing::info!(device = %dev.name, model = %dev.model, ?rt_report, "shim running");
+    tracing::info!(device = %device, kind, ?rt_report, "shim running");
 
     let mut clock = WallClock;
     let start = clock.now_ns();
     let mut pacer = Pacer::new(dep.period_ns(), start);
     let mut metrics = LoopMetrics::new();
-    let max_cycles = args.duration.map(|d| (d * dep.rate_hz).round() as u64);
+    let max_cycles = ctx.args.duration.map(|d| (d * dep.rate_hz).round() as u64);
     let outcome = cycle::run_loop(
         &mut clock,
         &mut pacer,
@@ -93,7 +192,7 @@ fn run(args: Args) -> Result<(), String> {
     shim.driver.close();
     let c = shim.counters;
     let mut s = ProcessSummary::from_loop(
-        &process,
+        ctx.process,
         &outcome,
         &metrics,
         (clock.now_ns() - start) as f64 * 1e-9,
@@ -101,6 +200,7 @@ fn run(args: Args) -> Result<(), String> {
     s.extra.insert(
         "shim".into(),
         serde_json::json!({
+            "driver": kind,
             "commands_applied": c.commands_applied, "commands_rejected": c.commands_rejected,
             "torques_clamped": c.torques_clamped, "safe_entries": c.safe_entries,
             "cycles_in_safe": c.cycles_in_safe, "driver_errors": c.driver_errors,
