@@ -196,11 +196,11 @@ impl<C: OperatorController> CycleTask for LocalSite<C> {
             d.cmd.count = dof as u32;
             d.cmd.mode = command_mode::TORQUE;
             let active = d.component.active() && self.law.active();
-            for i in 0..MAX_JOINTS {
-                d.cmd.torque[i] = if active && i < dof {
+            for (i, (t, lim)) in d.cmd.torque.iter_mut().zip(limit.iter()).enumerate() {
+                *t = if active && i < dof {
                     condition(
                         self.out.torque[k][i],
-                        limit[i],
+                        *lim,
                         &mut self.outputs.non_finite,
                         &mut self.outputs.clamped,
                     )

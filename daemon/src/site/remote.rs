@@ -163,11 +163,11 @@ impl<C: RobotController> CycleTask for RemoteSite<C> {
             };
             cmd.torque[k] = 0.0;
         }
-        for k in 0..7 {
+        for (k, lim) in ARM_TORQUE_LIMIT.iter().enumerate() {
             cmd.torque[4 + k] = if active {
                 condition(
                     self.out.arm_torque[k],
-                    ARM_TORQUE_LIMIT[k],
+                    *lim,
                     &mut o.non_finite,
                     &mut o.clamped,
                 )
