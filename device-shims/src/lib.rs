@@ -1,3 +1,4 @@
+#![allow(clippy::needless_range_loop)] // parallel fixed-size arrays indexed by joint read clearer
 //! The shim SDK and the simulated devices.
 //!
 //! A shim is the process that serves one local device: it owns the loop, the iceoryx2 ports, the

@@ -42,13 +42,16 @@ unsafe impl GlobalAlloc for Counting {
 static GLOBAL: Counting = Counting;
 
 fn scenario() -> toml::Table {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/scenarios/door-opening.toml");
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../config/scenarios/door-opening.toml");
     let t: toml::Table = toml::from_str(&std::fs::read_to_string(dir).unwrap()).unwrap();
     t["scenario"].as_table().unwrap().clone()
 }
 
 fn script<const N: usize>(task: &str) -> Script<N> {
-    let (c, p) = script_for_task(&scenario(), task, std::path::Path::new(".")).unwrap().unwrap();
+    let (c, p) = script_for_task(&scenario(), task, std::path::Path::new("."))
+        .unwrap()
+        .unwrap();
     Script::<N>::from_config(&c, &p).unwrap()
 }
 
@@ -57,7 +60,14 @@ fn script<const N: usize>(task: &str) -> Script<N> {
 /// x_ref. Here on the operator's passive force: M_h ẍ = passive.
 #[test]
 fn operator_eq1_response() {
-    let p = OperatorParams { m_h: 0.3, d_h: 6.0, k_h: 120.0, kp_op: 0.0, dp_op: 0.0, alpha_h: 10.0 };
+    let p = OperatorParams {
+        m_h: 0.3,
+        d_h: 6.0,
+        k_h: 120.0,
+        kp_op: 0.0,
+        dp_op: 0.0,
+        alpha_h: 10.0,
+    };
     let s = Script::<1>::hold(SVector::<f64, 1>::new(0.01), SVector::<f64, 1>::new(0.01));
     let mut op = Operator::new(&p, s);
     let (mut x, mut xd) = (SVector::<f64, 1>::zeros(), SVector::<f64, 1>::zeros());
@@ -73,17 +83,33 @@ fn operator_eq1_response() {
     }
     // ζ = D / (2√(KM)) = 6 / (2·6) = 0.5 → overshoot e^{−πζ/√(1−ζ²)} = 16.3 %
     assert!((x[0] - 0.01).abs() < 1e-5, "settles at x_ref: {}", x[0]);
-    assert!((peak / 0.01 - 1.163).abs() < 0.01, "overshoot {}", peak / 0.01 - 1.0);
+    assert!(
+        (peak / 0.01 - 1.163).abs() < 0.01,
+        "overshoot {}",
+        peak / 0.01 - 1.0
+    );
 }
 
 #[test]
 fn exogenous_force_is_bounded_eq2() {
-    let p = OperatorParams { alpha_h: 5.0, kp_op: 1000.0, ..OperatorParams::default() };
+    let p = OperatorParams {
+        alpha_h: 5.0,
+        kp_op: 1000.0,
+        ..OperatorParams::default()
+    };
     let mut op = Operator::new(&p, Script::<3>::hold(Vector3::zeros(), Vector3::zeros()));
-    let f = op.exogenous_force(&Vector3::new(1.0, -1.0, 0.001), &Vector3::zeros(), &Vector3::zeros());
+    let f = op.exogenous_force(
+        &Vector3::new(1.0, -1.0, 0.001),
+        &Vector3::zeros(),
+        &Vector3::zeros(),
+    );
     assert_eq!(f, Vector3::new(5.0, -5.0, 1.0));
     assert_eq!(op.clamps, 1);
-    let f = op.exogenous_force(&Vector3::new(0.001, 0.0, 0.0), &Vector3::zeros(), &Vector3::zeros());
+    let f = op.exogenous_force(
+        &Vector3::new(0.001, 0.0, 0.0),
+        &Vector3::zeros(),
+        &Vector3::zeros(),
+    );
     assert_eq!(f.amax(), 1.0);
     assert_eq!(op.clamps, 1);
 }
@@ -107,12 +133,18 @@ to = [0.1, 0.0]
     let s = parse(good).unwrap();
     assert_eq!(s.len(), 1);
     assert_eq!(s.x_ref(0.5), Vector2::zeros());
-    assert!((s.x_ref(2.0) - Vector2::new(0.05, 0.0)).norm() < 1e-12, "min-jerk midpoint");
+    assert!(
+        (s.x_ref(2.0) - Vector2::new(0.05, 0.0)).norm() < 1e-12,
+        "min-jerk midpoint"
+    );
     assert_eq!(s.x_ref(10.0), Vector2::new(0.1, 0.0));
     let e = parse(&good.replace("to = [0.1, 0.0]", "to = [0.1]")).unwrap_err();
     assert!(e.starts_with("scenario.secondary.phase[0].to"), "{e}");
     let e = parse(&good.replace("duration_s = 2.0", "duration_s = -2.0")).unwrap_err();
-    assert!(e.starts_with("scenario.secondary.phase[0].duration_s"), "{e}");
+    assert!(
+        e.starts_with("scenario.secondary.phase[0].duration_s"),
+        "{e}"
+    );
     let e = parse(&good.replace("[-1.0, 0.0]]", "[1.0, 0.0]]")).unwrap_err();
     assert!(e.starts_with("scenario.secondary.frame_rotation"), "{e}");
     let e = parse(&good.replace("start_s = 1.0", "strat_s = 1.0")).unwrap_err();
@@ -122,22 +154,43 @@ to = [0.1, 0.0]
     assert!(e.starts_with("scenario.secondary.phase[1].start_s"), "{e}");
 }
 
-fn check_step_matches_fd<M: HapticModel<N> + Clone, const N: usize>(mut d: SimHaptic<M, N>, tau: [f64; N]) {
+fn check_step_matches_fd<M: HapticModel<N> + Clone, const N: usize>(
+    mut d: SimHaptic<M, N>,
+    tau: [f64; N],
+) {
     d.qd = SVector::<f64, N>::from_fn(|i, _| 0.3 - 0.2 * i as f64);
     d.tau = SVector::<f64, N>::from_column_slice(&tau);
     let (q, qd) = (d.q, d.qd);
     d.substep(0.5, 2.5e-4).unwrap();
     let fd = d.model.forward_dynamics(&q, &qd, &d.tau, &d.f_h).unwrap();
-    assert!((fd - d.qdd).norm() < 1e-9 * (1.0 + fd.norm()), "{fd} vs {}", d.qdd);
+    assert!(
+        (fd - d.qdd).norm() < 1e-9 * (1.0 + fd.norm()),
+        "{fd} vs {}",
+        d.qdd
+    );
     assert!((d.qd - (qd + fd * 2.5e-4)).norm() < 1e-12);
 }
 
 #[test]
 fn device_steps_match_model_forward_dynamics() {
     let p = OperatorParams::default();
-    let ph = SimHaptic::new(Phantom::default(), &p, script::<3>("primary"), phantom_info("p", 1000.0), Vector3::from(PHANTOM_GUESS)).unwrap();
+    let ph = SimHaptic::new(
+        Phantom::default(),
+        &p,
+        script::<3>("primary"),
+        phantom_info("p", 1000.0),
+        Vector3::from(PHANTOM_GUESS),
+    )
+    .unwrap();
     check_step_matches_fd(ph, [0.1, -0.2, 0.05]);
-    let pa = SimHaptic::new(Pantograph::default(), &p, script::<2>("secondary"), pantograph_info("q", 1000.0), Vector2::from(PANTOGRAPH_GUESS)).unwrap();
+    let pa = SimHaptic::new(
+        Pantograph::default(),
+        &p,
+        script::<2>("secondary"),
+        pantograph_info("q", 1000.0),
+        Vector2::from(PANTOGRAPH_GUESS),
+    )
+    .unwrap();
     check_step_matches_fd(pa, [0.05, -0.02]);
 }
 
@@ -147,10 +200,27 @@ fn device_steps_match_model_forward_dynamics() {
 #[test]
 fn door_opening_scripts_are_feasible_on_the_devices() {
     let p = OperatorParams::default();
-    let mut ph = SimHaptic::new(Phantom::default(), &p, script::<3>("primary"), phantom_info("p", 1000.0), Vector3::from(PHANTOM_GUESS)).unwrap();
-    let mut pa = SimHaptic::new(Pantograph::default(), &p, script::<2>("secondary"), pantograph_info("q", 1000.0), Vector2::from(PANTOGRAPH_GUESS)).unwrap();
+    let mut ph = SimHaptic::new(
+        Phantom::default(),
+        &p,
+        script::<3>("primary"),
+        phantom_info("p", 1000.0),
+        Vector3::from(PHANTOM_GUESS),
+    )
+    .unwrap();
+    let mut pa = SimHaptic::new(
+        Pantograph::default(),
+        &p,
+        script::<2>("secondary"),
+        pantograph_info("q", 1000.0),
+        Vector2::from(PANTOGRAPH_GUESS),
+    )
+    .unwrap();
     let x0 = ph.operator.script.to_teleop(&ph.handle().unwrap());
-    assert!((x0 * 3.0 - Vector3::new(0.8435, -0.0246, 0.4921)).norm() < 1e-3, "primary starts at x_ee0/k_p1");
+    assert!(
+        (x0 * 3.0 - Vector3::new(0.8435, -0.0246, 0.4921)).norm() < 1e-3,
+        "primary starts at x_ee0/k_p1"
+    );
     for _ in 0..40_000 {
         ph.advance(1e-3);
         pa.advance(1e-3);
@@ -160,19 +230,46 @@ fn door_opening_scripts_are_feasible_on_the_devices() {
     let xe = ph.operator.script.to_teleop(&ph.handle().unwrap()) * 3.0;
     let xm = pa.operator.script.to_teleop(&pa.handle().unwrap()) * 3.0;
     // the gravity of the unpowered Phantom pulls the handle down; the operator holds it within a few cm
-    assert!((xe - Vector3::new(1.5679, -0.2319, 0.55)).norm() < 0.15, "EE target reached by the operator: {xe}");
-    assert!((xm - Vector2::new(0.70, -0.40)).norm() < 0.03, "MP target: {xm}");
+    assert!(
+        (xe - Vector3::new(1.5679, -0.2319, 0.55)).norm() < 0.15,
+        "EE target reached by the operator: {xe}"
+    );
+    assert!(
+        (xm - Vector2::new(0.70, -0.40)).norm() < 0.03,
+        "MP target: {xm}"
+    );
     for i in 0..3 {
-        let (lo, hi) = (phantom_info("p", 1.0).q_min[i], phantom_info("p", 1.0).q_max[i]);
-        assert!(ph.q[i] > lo && ph.q[i] < hi, "phantom q{i} = {} outside [{lo}, {hi}]", ph.q[i]);
+        let (lo, hi) = (
+            phantom_info("p", 1.0).q_min[i],
+            phantom_info("p", 1.0).q_max[i],
+        );
+        assert!(
+            ph.q[i] > lo && ph.q[i] < hi,
+            "phantom q{i} = {} outside [{lo}, {hi}]",
+            ph.q[i]
+        );
     }
 }
 
 #[test]
 fn shim_device_step_does_not_allocate() {
     let p = OperatorParams::default();
-    let mut ph = SimHaptic::new(Phantom::default(), &p, script::<3>("primary"), phantom_info("p", 1000.0), Vector3::from(PHANTOM_GUESS)).unwrap();
-    let mut pa = SimHaptic::new(Pantograph::default(), &p, script::<2>("secondary"), pantograph_info("q", 1000.0), Vector2::from(PANTOGRAPH_GUESS)).unwrap();
+    let mut ph = SimHaptic::new(
+        Phantom::default(),
+        &p,
+        script::<3>("primary"),
+        phantom_info("p", 1000.0),
+        Vector3::from(PHANTOM_GUESS),
+    )
+    .unwrap();
+    let mut pa = SimHaptic::new(
+        Pantograph::default(),
+        &p,
+        script::<2>("secondary"),
+        pantograph_info("q", 1000.0),
+        Vector2::from(PANTOGRAPH_GUESS),
+    )
+    .unwrap();
     let mut s = tandem_ipc::JointState::zeroed();
     let tau = [0.01; tandem_ipc::MAX_JOINTS];
     ph.read(0, 1e-3, &mut s).unwrap();

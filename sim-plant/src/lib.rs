@@ -1,3 +1,4 @@
+#![allow(clippy::needless_range_loop)] // parallel fixed-size arrays indexed by joint read clearer
 //! `tandem-plant`: the WMM (mecanum platform + Kinova Gen3) and its environment (door with
 //! handle and latch, ground obstacle, EE F/T sensor), simulated at the deployment rate.
 //!

@@ -105,9 +105,11 @@ pub struct Plant {
 
 impl Plant {
     pub fn new(cfg: PlantConfig) -> Self {
-        let mut model = Wmm::default();
         // Friction is applied by the plant itself (smoothed Coulomb); the model's stays zero.
-        model.friction = [tandem_model::Friction::default(); 11];
+        let mut model = Wmm {
+            friction: [tandem_model::Friction::default(); 11],
+            ..Wmm::default()
+        };
         if !cfg.gravity {
             model.chain.gravity = Vector3::zeros();
             model.arm.gravity = Vector3::zeros();
