@@ -39,6 +39,8 @@ pub struct Hop<T: Copy + Corruptible + core::fmt::Debug + iceoryx2::prelude::Zer
     /// Delivery minus intended release (the relay's own added latency), ms.
     pub lateness: DelayHistogram,
     pub publish_failures: u64,
+    /// The relay's loop period, ns (bounds how far a sender stamp may move an arrival).
+    pub period_ns: u64,
 }
 
 /// Header access the hop needs.
@@ -88,6 +90,7 @@ where
             measured: DelayHistogram::new(),
             lateness: DelayHistogram::new(),
             publish_failures: 0,
+            period_ns: (1e9 / rate_hz.max(1.0)) as u64,
         })
     }
 
@@ -95,8 +98,13 @@ where
     /// delivered). No allocation.
     pub fn step(&mut self, now_ns: u64) -> (u64, u64) {
         let link = &mut self.link;
+        let period = self.period_ns;
         let received = drain(&self.rx_from_site, |s| {
-            let _ = link.push(now_ns, *s);
+            // The delay runs from the moment the site sent the sample (its stamp, same host
+            // clock), not from when the relay picked it up: clamp the stamp to the last period so
+            // a skewed or bogus stamp can shift a release by at most one cycle.
+            let sent = s.stamp_ns().clamp(now_ns.saturating_sub(period), now_ns);
+            let _ = link.push(sent, *s);
         });
         let mut delivered = 0;
         while let Some(Delivered {
