@@ -230,6 +230,12 @@ fn run(args: Args) -> Result<(), String> {
         .insert("t1".into(), hop_json(&relay.t1, cfg.t1.delay_ms));
     s.extra
         .insert("t2".into(), hop_json(&relay.t2, cfg.t2.delay_ms));
+    s.extra
+        .insert("runtime_changes".into(), relay.changes.into());
+    s.extra
+        .insert("t1_final_delay_ms".into(), relay.cfg.t1.delay_ms.into());
+    s.extra
+        .insert("t2_final_delay_ms".into(), relay.cfg.t2.delay_ms.into());
     s.print();
     Ok(())
 }
