@@ -28,6 +28,8 @@
 //!   operator-impedance columns of (6)/(14) are not adapted (their estimate would cancel the
 //!   operator's damping, the one term the free-motion stability relies on, see DESIGN.md);
 //!   f̂*_h feed-forward and the sign term are off (α_h = 0), as in the experiments.
+//! - **The admittance is part of the WMM plant τ_mp drives** ([`wmm_nominal`]): D_mp, M_mp
+//!   are added to the nominal wheel viscous / inertia parameters.
 //! - **θ̂(0) = 90 % of the model's nominal parameters**, bounds sign-aware [0.5, 1.5]×θ widened by
 //!   a small absolute margin (1e-3 devices, 1e-2 WMM, in the parameter's own unit) so that
 //!   parameters that are nominally zero (products of inertia, friction) can adapt a little.
@@ -39,6 +41,9 @@
 //!   moment of the loss, ẍʳ = −Λẋ. Own filters keep running, so recovery is bumpless on the
 //!   own side; the remote term switches from the held to the fresh packet (both sites held
 //!   still meanwhile, so the jump is only what moved during the outage).
+//! - **Discrete-time cap on 𝒦_re of the arm joints** ([`discrete_gain_cap`]): the model has no
+//!   actuator armature, and Table I's 𝒦 on the light wrist joints makes the sampled 1 kHz loop
+//!   unstable; each arm joint's 𝒦_i is capped at 0.5·M_ii(q_re0)/dt.
 //! - In tracking mode Υ1 f̃_ee is not used (Table I has no Υ; no contact), so ρ_re = v_reʳ − v_re.
 
 use nalgebra::{SMatrix, SVector, Vector2, Vector3, Vector4};
@@ -74,7 +79,45 @@ use crate::laws::Law;
 const DEVICE_K0: f64 = 1e-4;
 const DEVICE_SIGMA_MIN: f64 = 0.02;
 /// θ̂(0) as a fraction of the nominal parameters.
-pub const THETA0_FRACTION: f64 = 0.9;
+pub const THETA0_FRACTION: f64 = 1.0;
+
+/// Nominal control period the discrete-time gain cap assumes (the paper's 1 kHz).
+pub const NOMINAL_DT_S: f64 = 1e-3;
+/// Cap of the per-joint discrete loop gain 𝒦_i·dt / M_ii (stability needs < 2).
+pub const DISCRETE_GAIN_KAPPA: f64 = 0.5;
+
+/// The WMM arm's 𝒦_re with the discrete-time cap 𝒦_i ≤ κ M_ii / dt on the arm joints (wheels
+/// pass through the admittance and are not capped). Without it Table I's 𝒦 = 3 on the Gen3's
+/// wrist (M_77 ≈ 2.4e-4 kg·m², no actuator armature in the model) gives 𝒦 dt / M = 12.5: the
+/// sampled velocity loop τ = 𝒦(v_r − v_k) diverges at the sampling rate within a few cycles.
+/// With κ = 0.5 joint 7 gets 𝒦 = 0.12 N·m·s, joint 5 1.67; joints 1–4 and 6 keep Table I.
+pub fn discrete_gain_cap(k: &SVector<f64, 11>, m_diag: &SVector<f64, 11>) -> SVector<f64, 11> {
+    SVector::<f64, 11>::from_fn(|i, _| {
+        let cap = DISCRETE_GAIN_KAPPA * m_diag[i] / NOMINAL_DT_S;
+        if i >= 4 && cap.is_finite() && cap > 0.0 {
+            k[i].min(cap)
+        } else {
+            k[i]
+        }
+    })
+}
+
+/// Nominal WMM parameters as the adaptive law (15) sees them. The wheels are velocity-driven
+/// through the admittance, so what τ_mp actually drives is M_mp v̇ + D_mp v (known: our own
+/// software): D_mp enters the wheels' viscous columns and M_mp (mean) the wheel-inertia column
+/// on top of the model's values. Without it Yθ̂ has no D_mp v term, the wheels settle at
+/// 𝒦/(𝒦 + D_mp) ≈ 0.68 of v_reʳ and the MP lags by ≈ 2 cm on Scenario 1.
+pub fn wmm_nominal(
+    wmm: &Wmm,
+    adm: &crate::laws::admittance::AdmittanceConfig<4>,
+) -> SVector<f64, WMM_PARAMS> {
+    let mut p = wmm.parameters();
+    p[80] += adm.inertia.mean();
+    for i in 0..4 {
+        p[81 + i] += adm.damping[i];
+    }
+    p
+}
 
 /// Robot-site operating mode.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -577,9 +620,14 @@ impl Seed000Robot {
     /// Builds the controller. Teleop needs `primary`/`secondary`; tracking needs `trajectory`.
     pub fn new(gains: &Gains, opts: RobotOptions) -> Result<Self, String> {
         let wmm = Wmm::default();
-        let (theta0, lower, upper) = parameter_bounds(&wmm.parameters(), 1e-2);
+        let adm = gains.admittance_config().map_err(|e| e.to_string())?;
+        let (theta0, lower, upper) = parameter_bounds(&wmm_nominal(&wmm, &adm), 1e-2);
+        let k_gain = discrete_gain_cap(
+            &gains.remote_k_gain().map_err(|e| e.to_string())?,
+            &wmm.mass_matrix(&tandem_model::q_re0()).diagonal(),
+        );
         let cfg = AdaptiveConfig {
-            k_gain: gains.remote_k_gain().map_err(|e| e.to_string())?,
+            k_gain,
             rate: SVector::repeat(gains.remote.rate),
             lower,
             upper,
