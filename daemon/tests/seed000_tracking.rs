@@ -75,16 +75,17 @@ fn run(scenario: Scenario, tertiary: bool, seconds: f64) -> Run {
     r
 }
 
-/// Scenario 1 for 20 s, with and without the tertiary task. Bound: 2 cm on both tasks in the
-/// last 10 s (the paper's experiment reached ≈ 5 mm; 2 cm = 5 % of the 0.4 m EE motion range
-/// leaves room for the model's 10 % initial parameter error and the admittance lag of the wheels).
+/// Scenario 1 for 20 s, with and without the tertiary task. Bound: 5 mm on both tasks in the
+/// last 10 s — the paper's experiment's maximum (≈ 5 mm, 1.25 % of the EE's motion range); the
+/// model plant has no unmodelled dynamics beyond the 10 % initial parameter error, so it must do
+/// at least as well. (Measured: ≈ 0.3–0.4 mm.)
 #[test]
 fn scenario1_tracks_and_tertiary_raises_manipulability() {
     let with = run(Scenario::S1, true, 20.0);
     let without = run(Scenario::S1, false, 20.0);
     for r in [&with, &without] {
-        assert!(r.max_e_ee_late < 0.02, "EE error {} m", r.max_e_ee_late);
-        assert!(r.max_e_mp_late < 0.02, "MP error {} m", r.max_e_mp_late);
+        assert!(r.max_e_ee_late < 0.005, "EE error {} m", r.max_e_ee_late);
+        assert!(r.max_e_mp_late < 0.005, "MP error {} m", r.max_e_mp_late);
         assert!(r.theta_in_bounds);
     }
     assert!(

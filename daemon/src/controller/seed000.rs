@@ -44,6 +44,9 @@
 //! - **Discrete-time cap on 𝒦_re of the arm joints** ([`discrete_gain_cap`]): the model has no
 //!   actuator armature, and Table I's 𝒦 on the light wrist joints makes the sampled 1 kHz loop
 //!   unstable; each arm joint's 𝒦_i is capped at 0.5·M_ii(q_re0)/dt.
+//!   Near the shoulder alignment the coupled modes need more: [`arm_gain_scale`] scales the
+//!   arm's 𝒦ρ uniformly each cycle so that dt·λ_max(𝒦^½M_a⁻¹𝒦^½) ≤ 1 (the update (18) keeps
+//!   the unscaled ρ).
 //! - In tracking mode Υ1 f̃_ee is not used (Table I has no Υ; no contact), so ρ_re = v_reʳ − v_re.
 
 use nalgebra::{SMatrix, SVector, Vector2, Vector3, Vector4};
@@ -79,7 +82,7 @@ use crate::laws::Law;
 const DEVICE_K0: f64 = 1e-4;
 const DEVICE_SIGMA_MIN: f64 = 0.02;
 /// θ̂(0) as a fraction of the nominal parameters.
-pub const THETA0_FRACTION: f64 = 1.0;
+pub const THETA0_FRACTION: f64 = 0.9;
 
 /// Nominal control period the discrete-time gain cap assumes (the paper's 1 kHz).
 pub const NOMINAL_DT_S: f64 = 1e-3;
@@ -117,6 +120,31 @@ pub fn wmm_nominal(
         p[81 + i] += adm.damping[i];
     }
     p
+}
+
+/// Cap of the coupled discrete loop gain dt·λ_max(𝒦^½ M_a⁻¹ 𝒦^½) of the arm (stability < 2).
+pub const DISCRETE_MODE_KAPPA: f64 = 1.0;
+
+/// The per-joint cap of [`discrete_gain_cap`] is not enough near the Gen3's shoulder alignment
+/// (q2 → 0, joints 1 and 3 coaxial): the mode q1 − q3 has almost no inertia and the sampled loop
+/// τ = 𝒦(v_r − v_k) diverges at the sampling rate (seen in the Scenario-1 test at t ≈ 8.6 s).
+/// This returns the uniform scale s ≤ 1 of the arm's 𝒦ρ such that
+/// dt·λ_max(𝒦^½ M_a⁻¹ 𝒦^½)·s ≤ [`DISCRETE_MODE_KAPPA`], M_a the arm block of M_re (nominal model).
+/// A non-invertible M_a gives s = 1 (nothing better to do).
+pub fn arm_gain_scale(m_arm: &SMatrix<f64, 7, 7>, k_arm: &SVector<f64, 7>, dt_s: f64) -> f64 {
+    let Some(chol) = m_arm.cholesky() else {
+        return 1.0;
+    };
+    let minv = chol.inverse();
+    let ks = k_arm.map(|k| k.max(0.0).sqrt());
+    let a = SMatrix::<f64, 7, 7>::from_fn(|i, j| ks[i] * minv[(i, j)] * ks[j]);
+    let lmax = a.symmetric_eigenvalues().max();
+    let g = dt_s * lmax;
+    if g.is_finite() && g > DISCRETE_MODE_KAPPA {
+        DISCRETE_MODE_KAPPA / g
+    } else {
+        1.0
+    }
 }
 
 /// Robot-site operating mode.
@@ -577,6 +605,8 @@ pub struct RobotDiag {
     pub tau_wheels: Vector4<f64>,
     /// Holding (operator link lost).
     pub holding: bool,
+    /// Uniform scale applied to the arm's 𝒦ρ this cycle (1 = none), see [`arm_gain_scale`].
+    pub arm_gain_scale: f64,
 }
 
 /// Teleop-mode robot-site laws.
@@ -601,6 +631,7 @@ pub struct Seed000Robot {
     sing: SingularityGains,
     upsilon1: Vector3<f64>,
     adaptive: AdaptiveLaw<11, WMM_PARAMS, 3>,
+    k_gain: SVector<f64, 11>,
     ad_out: AdaptiveOutput<11, WMM_PARAMS>,
     bounds: (SVector<f64, WMM_PARAMS>, SVector<f64, WMM_PARAMS>),
     admittance: Admittance<4>,
@@ -634,6 +665,7 @@ impl Seed000Robot {
             theta0,
             sign_gain_alpha_h: 0.0,
         };
+        let k_gain = cfg.k_gain;
         let adaptive = AdaptiveLaw::new(cfg).map_err(|e| format!("profile.remote: {e}"))?;
         let admittance = Admittance::new(gains.admittance_config().map_err(|e| e.to_string())?)
             .map_err(|e| format!("profile.admittance: {e}"))?;
@@ -684,6 +716,7 @@ impl Seed000Robot {
             sing,
             upsilon1,
             adaptive,
+            k_gain,
             ad_out: AdaptiveOutput::default(),
             bounds: (lower, upper),
             admittance,
@@ -935,7 +968,21 @@ impl RobotController for Seed000Robot {
             f_star_n: None,
         };
         self.adaptive.step(dt, &inp, &mut self.ad_out);
-        let tau = self.ad_out.tau.map(finite_or_zero);
+        // discrete-time guard on the coupled arm modes (see `arm_gain_scale`)
+        let m_u = w.chain.mass_matrix(&fr);
+        let m_arm = m_u.fixed_view::<7, 7>(3, 3).into_owned();
+        let k_arm = self.k_gain.fixed_rows::<7>(4).into_owned();
+        let scale = arm_gain_scale(
+            &m_arm,
+            &k_arm,
+            NOMINAL_DT_S.max(if dt.is_finite() { dt } else { 0.0 }),
+        );
+        let mut tau = self.ad_out.tau;
+        for i in 0..7 {
+            tau[4 + i] -= (1.0 - scale) * k_arm[i] * rho[4 + i];
+        }
+        let tau = tau.map(finite_or_zero);
+        self.diag.arm_gain_scale = scale;
 
         // E_re τ_re: arm torques direct, wheel torques through the admittance
         for i in 0..7 {
