@@ -45,7 +45,7 @@ fn operator_input(k: usize) -> OperatorIn {
     let mut i = OperatorIn {
         t_s: k as f64 * 1e-3,
         dt_s: 1e-3,
-        robot_fresh: k % 7 != 0,
+        robot_fresh: !k.is_multiple_of(7),
         ..Default::default()
     };
     let s = (k as f64 * 1e-3).sin();
@@ -93,9 +93,9 @@ fn seed000_steps_do_not_allocate() {
         let mut ro = RobotOut::default();
         rob.activate(&plant.input(0.0, 1e-3));
         let mut count = 0;
-        for k in 0..1050 {
+        for k in 0..1050usize {
             let mut inp = plant.input(k as f64 * 1e-3, 1e-3);
-            inp.operator_fresh = k % 5 != 0;
+            inp.operator_fresh = !k.is_multiple_of(5);
             inp.operator.channels[0].dim = 3;
             inp.operator.channels[0].x[1] = 1e-3 * (k as f64 * 1e-3).sin();
             inp.operator.channels[1].dim = 2;
