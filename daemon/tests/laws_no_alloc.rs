@@ -1,7 +1,6 @@
 //! A full control cycle of every law allocates nothing (counting global allocator, per thread).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+use tandem_runtime::alloc::{counted, CountingAlloc};
 
 use nalgebra::{SMatrix, SVector};
 use tandem_daemon::gains::Gains;
@@ -24,32 +23,8 @@ use tandem_daemon::laws::teleop_secondary::{
 use tandem_daemon::laws::trajectory::{desired_ee, desired_mp, tracking_required_motion};
 use tandem_daemon::laws::Law;
 
-struct Counting;
-
-thread_local! {
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(p, l, n) }
-    }
-}
-
 #[global_allocator]
-static A: Counting = Counting;
-
-fn allocs() -> usize {
-    ALLOCS.with(|c| c.get())
-}
+static GLOBAL: CountingAlloc = CountingAlloc;
 
 const P_RE: usize = 40;
 const P_1LO: usize = 12;
@@ -122,113 +97,109 @@ fn full_cycles_allocate_nothing() {
     adm.activate(&adm_in);
     let mut sink = 0.0;
 
-    let before = allocs();
-    for k in 0..1000 {
-        let t = k as f64 * 1e-3;
-        // operator site
-        in1.own.x_m = SVector::repeat(0.01 * t.sin());
-        in1.own.f_n = SVector::repeat(t.cos());
-        in1.remote = o_ee.packet;
-        op1.step(1e-3, &in1, &mut o1);
-        in2.remote = o_mp.packet;
-        op2.step(1e-3, &in2, &mut o2);
-        let j_lo: SMatrix<f64, 3, 3> = SMatrix::identity() + jac::<3, 3>(t) * 0.1;
-        let jd_lo = jac::<3, 3>(t + 1.0) * 0.1;
-        let (jp, jpd) =
-            damped_weighted_pinv_and_derivative(&j_lo, &jd_lo, &SMatrix::identity(), 0.0).unwrap();
-        let (qr, _qref, _qref_dot) = local_reference_joint_motion(
-            &jp,
-            &jpd,
-            &o1.required.xdot_m_s,
-            &o1.required.xddot_m_s2,
-            &pg.upsilon_s_per_kg,
-            &o1.force.f_n,
-            &o1.force.fdot_n_s,
-        );
-        dev_in.rho = eq13_local_rho(
-            &qr,
-            &SVector::zeros(),
-            &jp,
-            &pg.upsilon_s_per_kg,
-            &o1.force.f_n,
-        );
-        dev_in.y = jac::<3, P_1LO>(t);
-        dev_in.j = j_lo;
-        dev_in.f_star_n = Some(SVector::repeat(0.1));
-        dev1.step(1e-3, &dev_in, &mut dev_out);
-        // robot site
-        in_ee.remote = o1.packet;
-        ee.step(1e-3, &in_ee, &mut o_ee);
-        let j1 = jac::<3, 11>(t);
-        let mut j2 = SMatrix::<f64, 2, 11>::zeros();
-        j2.fixed_view_mut::<2, 4>(0, 0)
-            .copy_from(&jac::<2, 4>(t + 2.0));
-        let j_ma = j1.fixed_view::<3, 7>(0, 4).into_owned();
-        let k_d = eq37_damping(min_singular_value_3xn(&j_ma), sing.k0, sing.sigma_min);
-        let terms =
-            TaskPriorityTerms::new(&j1, &(j1 * 0.1), &j2, &(j2 * 0.1), &w_inv, k_d).unwrap();
-        in_mp.remote = o2.packet;
-        in_mp.j2_j1pinv = terms.j2_j1pinv;
-        in_mp.j2_j1pinv_dot = terms.j2_j1pinv_dot;
-        in_mp.ft_ee = o_ee.force;
-        mp.step(1e-3, &in_mp, &mut o_mp);
-        let mu: SVector<f64, 11> =
-            eq35_tertiary_velocity(sing.eta, &SVector::<f64, 7>::repeat(0.01));
-        let (v, vd) = eq30_required_joint_motion(
-            &terms,
-            &o_ee.required.xdot_m_s,
-            &o_ee.required.xddot_m_s2,
-            &o_mp.required.xdot_m_s,
-            &o_mp.required.xddot_m_s2,
-            &mu,
-            &SVector::zeros(),
-        );
-        let (_r, _rd) = remote_reference_joint_motion(
-            &v,
-            &vd,
-            &terms.j1_pinv,
-            &terms.j1_pinv_dot,
-            &pg.upsilon_s_per_kg,
-            &o_ee.force.f_n,
-            &o_ee.force.fdot_n_s,
-        );
-        wmm_in.rho = eq15_remote_rho(
-            &v,
-            &SVector::zeros(),
-            &terms.j1_pinv,
-            &pg.upsilon_s_per_kg,
-            &o_ee.force.f_n,
-        );
-        wmm_in.y = jac::<11, P_RE>(t);
-        wmm.step(1e-3, &wmm_in, &mut wmm_out);
-        adm_in.tau_nm = wmm_out.tau.fixed_rows::<4>(0).into_owned();
-        adm.step(1e-3, &adm_in, &mut wheel_cmd);
-        // trajectory mode
-        let d = desired_ee(&SVector::zeros(), 0.2, t);
-        let r = tracking_required_motion(
-            &d,
-            &SVector::repeat(3.2),
-            &SVector::zeros(),
-            &SVector::zeros(),
-        );
-        let dm = desired_mp(&SVector::zeros(), 0.2, t);
-        let rm = tracking_required_motion(
-            &dm,
-            &SVector::repeat(1.6),
-            &SVector::zeros(),
-            &SVector::zeros(),
-        );
-        sink += r.xdot_m_s[0] + rm.xdot_m_s[1] + wheel_cmd[0] + dev_out.tau[0];
-    }
-    let after = allocs();
+    let ((), n) = counted(|| {
+        for k in 0..1000 {
+            let t = k as f64 * 1e-3;
+            // operator site
+            in1.own.x_m = SVector::repeat(0.01 * t.sin());
+            in1.own.f_n = SVector::repeat(t.cos());
+            in1.remote = o_ee.packet;
+            op1.step(1e-3, &in1, &mut o1);
+            in2.remote = o_mp.packet;
+            op2.step(1e-3, &in2, &mut o2);
+            let j_lo: SMatrix<f64, 3, 3> = SMatrix::identity() + jac::<3, 3>(t) * 0.1;
+            let jd_lo = jac::<3, 3>(t + 1.0) * 0.1;
+            let (jp, jpd) =
+                damped_weighted_pinv_and_derivative(&j_lo, &jd_lo, &SMatrix::identity(), 0.0)
+                    .unwrap();
+            let (qr, _qref, _qref_dot) = local_reference_joint_motion(
+                &jp,
+                &jpd,
+                &o1.required.xdot_m_s,
+                &o1.required.xddot_m_s2,
+                &pg.upsilon_s_per_kg,
+                &o1.force.f_n,
+                &o1.force.fdot_n_s,
+            );
+            dev_in.rho = eq13_local_rho(
+                &qr,
+                &SVector::zeros(),
+                &jp,
+                &pg.upsilon_s_per_kg,
+                &o1.force.f_n,
+            );
+            dev_in.y = jac::<3, P_1LO>(t);
+            dev_in.j = j_lo;
+            dev_in.f_star_n = Some(SVector::repeat(0.1));
+            dev1.step(1e-3, &dev_in, &mut dev_out);
+            // robot site
+            in_ee.remote = o1.packet;
+            ee.step(1e-3, &in_ee, &mut o_ee);
+            let j1 = jac::<3, 11>(t);
+            let mut j2 = SMatrix::<f64, 2, 11>::zeros();
+            j2.fixed_view_mut::<2, 4>(0, 0)
+                .copy_from(&jac::<2, 4>(t + 2.0));
+            let j_ma = j1.fixed_view::<3, 7>(0, 4).into_owned();
+            let k_d = eq37_damping(min_singular_value_3xn(&j_ma), sing.k0, sing.sigma_min);
+            let terms =
+                TaskPriorityTerms::new(&j1, &(j1 * 0.1), &j2, &(j2 * 0.1), &w_inv, k_d).unwrap();
+            in_mp.remote = o2.packet;
+            in_mp.j2_j1pinv = terms.j2_j1pinv;
+            in_mp.j2_j1pinv_dot = terms.j2_j1pinv_dot;
+            in_mp.ft_ee = o_ee.force;
+            mp.step(1e-3, &in_mp, &mut o_mp);
+            let mu: SVector<f64, 11> =
+                eq35_tertiary_velocity(sing.eta, &SVector::<f64, 7>::repeat(0.01));
+            let (v, vd) = eq30_required_joint_motion(
+                &terms,
+                &o_ee.required.xdot_m_s,
+                &o_ee.required.xddot_m_s2,
+                &o_mp.required.xdot_m_s,
+                &o_mp.required.xddot_m_s2,
+                &mu,
+                &SVector::zeros(),
+            );
+            let (_r, _rd) = remote_reference_joint_motion(
+                &v,
+                &vd,
+                &terms.j1_pinv,
+                &terms.j1_pinv_dot,
+                &pg.upsilon_s_per_kg,
+                &o_ee.force.f_n,
+                &o_ee.force.fdot_n_s,
+            );
+            wmm_in.rho = eq15_remote_rho(
+                &v,
+                &SVector::zeros(),
+                &terms.j1_pinv,
+                &pg.upsilon_s_per_kg,
+                &o_ee.force.f_n,
+            );
+            wmm_in.y = jac::<11, P_RE>(t);
+            wmm.step(1e-3, &wmm_in, &mut wmm_out);
+            adm_in.tau_nm = wmm_out.tau.fixed_rows::<4>(0).into_owned();
+            adm.step(1e-3, &adm_in, &mut wheel_cmd);
+            // trajectory mode
+            let d = desired_ee(&SVector::zeros(), 0.2, t);
+            let r = tracking_required_motion(
+                &d,
+                &SVector::repeat(3.2),
+                &SVector::zeros(),
+                &SVector::zeros(),
+            );
+            let dm = desired_mp(&SVector::zeros(), 0.2, t);
+            let rm = tracking_required_motion(
+                &dm,
+                &SVector::repeat(1.6),
+                &SVector::zeros(),
+                &SVector::zeros(),
+            );
+            sink += r.xdot_m_s[0] + rm.xdot_m_s[1] + wheel_cmd[0] + dev_out.tau[0];
+        }
+    });
     // the counter does count on this thread
-    let v = std::hint::black_box(vec![1u8; 16]);
-    assert!(allocs() > after && v.len() == 16);
+    let (v, m) = counted(|| std::hint::black_box(vec![1u8; 16]));
+    assert!(m > 0 && v.len() == 16);
     assert!(sink.is_finite());
-    assert_eq!(
-        after - before,
-        0,
-        "a control cycle allocated {} times",
-        after - before
-    );
+    assert_eq!(n, 0, "a control cycle allocated {} times", n);
 }

@@ -3,8 +3,7 @@
 
 mod seed000_sim;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+use tandem_runtime::alloc::{counted, CountingAlloc};
 
 use seed000_sim::WmmPlant;
 use tandem_daemon::controller::seed000::{Mode, RobotOptions, Seed000Operator, Seed000Robot};
@@ -14,32 +13,8 @@ use tandem_daemon::controller::{
 use tandem_daemon::gains::Gains;
 use tandem_daemon::laws::trajectory::Scenario;
 
-struct Counting;
-
-thread_local! {
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(p, l, n) }
-    }
-}
-
 #[global_allocator]
-static A: Counting = Counting;
-
-fn allocs() -> usize {
-    ALLOCS.with(|c| c.get())
-}
+static GLOBAL: CountingAlloc = CountingAlloc;
 
 fn operator_input(k: usize) -> OperatorIn {
     let mut i = OperatorIn {
@@ -73,11 +48,12 @@ fn seed000_steps_do_not_allocate() {
     for k in 0..50 {
         op.step(&operator_input(k), &mut oo);
     }
-    let before = allocs();
-    for k in 50..2050 {
-        op.step(&operator_input(k), &mut oo);
-    }
-    assert_eq!(allocs() - before, 0, "operator step allocated");
+    let ((), n) = counted(|| {
+        for k in 50..2050 {
+            op.step(&operator_input(k), &mut oo);
+        }
+    });
+    assert_eq!(n, 0, "operator step allocated");
 
     let t1 = Gains::from_profile_name("table1").unwrap();
     for (g, mode) in [(&gains, Mode::Teleop), (&t1, Mode::Tracking(Scenario::S1))] {
@@ -99,10 +75,9 @@ fn seed000_steps_do_not_allocate() {
             inp.operator.channels[0].dim = 3;
             inp.operator.channels[0].x[1] = 1e-3 * (k as f64 * 1e-3).sin();
             inp.operator.channels[1].dim = 2;
-            let before = allocs();
-            rob.step(&inp, &mut ro);
+            let ((), n) = counted(|| rob.step(&inp, &mut ro));
             if k >= 50 {
-                count += allocs() - before;
+                count += n;
             }
             plant.step(&ro, 1e-3);
         }

@@ -2,44 +2,16 @@
 //! forward dynamics, the door-opening scripts against the device workspaces, no allocation.
 
 use nalgebra::{SVector, Vector2, Vector3};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use tandem_model::{Pantograph, Phantom};
+use tandem_runtime::alloc::{counted, CountingAlloc};
 use tandem_shim::sim::haptic::{HapticModel, PANTOGRAPH_GUESS, PHANTOM_GUESS};
 use tandem_shim::sim::operator::{Operator, OperatorParams, Script, ScriptConfig};
 use tandem_shim::sim::scenario::script_for_task;
 use tandem_shim::sim::{pantograph_info, phantom_info, SimHaptic};
 use tandem_shim::Driver;
 
-struct Counting;
-thread_local! {
-    static ARMED: Cell<bool> = const { Cell::new(false) };
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-fn note() {
-    if ARMED.try_with(Cell::get).unwrap_or(false) {
-        let _ = ALLOCS.try_with(|n| n.set(n.get() + 1));
-    }
-}
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        note();
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn alloc_zeroed(&self, l: Layout) -> *mut u8 {
-        note();
-        unsafe { System.alloc_zeroed(l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        note();
-        unsafe { System.realloc(p, l, n) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-}
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAlloc = CountingAlloc;
 
 fn scenario() -> toml::Table {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -273,14 +245,13 @@ fn shim_device_step_does_not_allocate() {
     let mut s = tandem_ipc::JointState::zeroed();
     let tau = [0.01; tandem_ipc::MAX_JOINTS];
     ph.read(0, 1e-3, &mut s).unwrap();
-    let before = ALLOCS.with(Cell::get);
-    ARMED.with(|a| a.set(true));
-    for k in 0..2000u64 {
-        ph.read(k, 1e-3, &mut s).unwrap();
-        ph.write(&tau).unwrap();
-        pa.read(k, 1e-3, &mut s).unwrap();
-        pa.safe().unwrap();
-    }
-    ARMED.with(|a| a.set(false));
-    assert_eq!(ALLOCS.with(Cell::get) - before, 0);
+    let ((), n) = counted(|| {
+        for k in 0..2000u64 {
+            ph.read(k, 1e-3, &mut s).unwrap();
+            ph.write(&tau).unwrap();
+            pa.read(k, 1e-3, &mut s).unwrap();
+            pa.safe().unwrap();
+        }
+    });
+    assert_eq!(n, 0);
 }

@@ -18,6 +18,7 @@ static TRANSPORT_ALLOCS: AtomicU64 = AtomicU64::new(0);
 thread_local! {
     static IN_CYCLE: Cell<bool> = const { Cell::new(false) };
     static IN_TRANSPORT: Cell<bool> = const { Cell::new(false) };
+    static THREAD_ALLOCS: Cell<u64> = const { Cell::new(0) };
 }
 
 /// System allocator that counts allocations made while the current thread is in a cycle.
@@ -50,6 +51,7 @@ fn note() {
             TRANSPORT_ALLOCS.fetch_add(1, Ordering::Relaxed);
         } else {
             IN_CYCLE_ALLOCS.fetch_add(1, Ordering::Relaxed);
+            let _ = THREAD_ALLOCS.try_with(|n| n.set(n.get() + 1));
         }
     }
 }
@@ -75,6 +77,22 @@ pub fn transport_allocations() -> u64 {
 #[inline]
 pub fn set_in_cycle(on: bool) {
     let _ = IN_CYCLE.try_with(|c| c.set(on));
+}
+
+/// Runs `f` as if it were a cycle and returns how many allocations *this thread* made in it
+/// (iceoryx2 transport allocations excepted). Per-thread, so parallel tests don't interfere;
+/// only meaningful with [`CountingAlloc`] installed as the global allocator.
+///
+/// ```ignore
+/// let (_, n) = tandem_runtime::alloc::counted(|| plant.step(dt));
+/// assert_eq!(n, 0);
+/// ```
+pub fn counted<R>(f: impl FnOnce() -> R) -> (R, u64) {
+    let before = THREAD_ALLOCS.try_with(Cell::get).unwrap_or(0);
+    set_in_cycle(true);
+    let r = f();
+    set_in_cycle(false);
+    (r, THREAD_ALLOCS.try_with(Cell::get).unwrap_or(0) - before)
 }
 
 /// Allocations counted inside cycles so far (only meaningful with [`CountingAlloc`] installed).
