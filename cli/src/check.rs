@@ -8,6 +8,8 @@ use tandem_daemon::config::ControllerConfig;
 use tandem_relay::RelayConfig;
 use tandem_runtime::config::section;
 use tandem_runtime::DeploymentConfig;
+use tandem_shim::sim::scenario::{script_for_task, SimDeviceParams};
+use tandem_shim::sim::Script;
 
 /// What `tandem check` prints.
 #[derive(Debug, Serialize)]
@@ -22,16 +24,34 @@ pub struct CheckReport {
     pub stability: Option<StabilityReport>,
 }
 
-/// Validates the sections other processes own (relay, controller). Returns the first error,
-/// naming the field.
+/// Validates the sections other processes own (relay, controller, plant, device parameters and
+/// operator scripts), with relative paths resolved from `dir`. Returns the first error, naming
+/// the field.
 pub fn validate_sections(
     dep: &DeploymentConfig,
-    path: Option<&Path>,
+    dir: &Path,
 ) -> Result<(RelayConfig, ControllerConfig, tandem_daemon::gains::Gains), String> {
     let relay: RelayConfig = section(&dep.relay, "relay").map_err(|e| e.to_string())?;
     relay.validate().map_err(|e| e.to_string())?;
-    let (ctl, gains) = ControllerConfig::from_deployment(dep, path.and_then(Path::parent))
-        .map_err(|e| e.to_string())?;
+    let (ctl, gains) =
+        ControllerConfig::from_deployment(dep, Some(dir)).map_err(|e| e.to_string())?;
+    tandem_plant::PlantConfig::from_table(&dep.plant).map_err(|e| e.to_string())?;
+    for (i, d) in dep.devices.iter().enumerate() {
+        if d.driver != "sim" {
+            continue;
+        }
+        SimDeviceParams::from_table(&d.params, &format!("device[{i}].params"))
+            .map_err(|e| e.to_string())?;
+        if let Some((c, path)) =
+            script_for_task(&dep.scenario, &d.task, dir).map_err(|e| e.to_string())?
+        {
+            match d.model.as_str() {
+                "phantom" => Script::<3>::from_config(&c, &path).map(|_| ()),
+                _ => Script::<2>::from_config(&c, &path).map(|_| ()),
+            }
+            .map_err(|e| e.to_string())?;
+        }
+    }
     Ok((relay, ctl, gains))
 }
 
@@ -42,7 +62,15 @@ pub fn check(path: Option<&Path>) -> Result<CheckReport, String> {
         None => crate::DEFAULT_DEPLOYMENT.to_owned(),
     };
     let dep = DeploymentConfig::from_toml(&text).map_err(|e| e.to_string())?;
-    let (relay, ctl, gains) = validate_sections(&dep, path)?;
+    let dir = match path {
+        Some(p) => p.parent().map(Path::to_path_buf).unwrap_or_default(),
+        None => crate::up::embedded_default_dir()?,
+    };
+    let checked = validate_sections(&dep, &dir);
+    if path.is_none() {
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    let (relay, ctl, gains) = checked?;
     let stability = if gains.primary.is_some() || gains.secondary.is_some() {
         Some(analyze(&gains, &ctl.analysis).map_err(|e| e.to_string())?)
     } else {

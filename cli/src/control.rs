@@ -54,7 +54,7 @@ pub fn relay_set(
     jitter_ms: Option<f64>,
     loss: Option<f64>,
 ) -> Result<String, String> {
-    use tandem_ipc::{RelaySet, RelaySetReply};
+    use tandem_ipc::RelaySet;
     let dir = match direction {
         "t1" => 1,
         "t2" => 2,
@@ -67,13 +67,8 @@ pub fn relay_set(
     let ports = Ports::open(deployment, &format!("tandem-cli-{}", std::process::id()))
         .map_err(|e| e.to_string())?;
     let client = ports
-        .node
-        .service_builder(&ports.names.relay_control().map_err(|e| e.to_string())?)
-        .request_response::<RelaySet, RelaySetReply>()
-        .max_servers(1)
-        .max_clients(4)
-        .open_or_create()
-        .map_err(|e| format!("relay control service: {e:?}"))?
+        .relay_control()
+        .map_err(|e| e.to_string())?
         .client_builder()
         .create()
         .map_err(|e| format!("relay control client: {e:?}"))?;

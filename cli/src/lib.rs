@@ -7,3 +7,5 @@ pub mod up;
 
 /// The embedded default deployment: door opening with T1 = 50 ms, T2 = 70 ms.
 pub const DEFAULT_DEPLOYMENT: &str = include_str!("../../config/door-opening-delay.toml");
+/// The operator scripts the default deployment refers to (`scenarios/door-opening.toml`).
+pub const DEFAULT_SCENARIO: &str = include_str!("../../config/scenarios/door-opening.toml");

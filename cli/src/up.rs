@@ -264,6 +264,20 @@ fn direction(s: Option<&ProcessSummary>, key: &str) -> Option<DirectionReport> {
     })
 }
 
+/// A private directory holding the files the embedded default deployment refers to by relative
+/// path (its operator scripts, `scenarios/door-opening.toml`), so `tandem up` works from any
+/// directory of a fresh machine. The caller removes it when done.
+pub fn embedded_default_dir() -> Result<PathBuf, String> {
+    let dir = std::env::temp_dir().join(format!("tandem-default-{}", std::process::id()));
+    let scenarios = dir.join("scenarios");
+    std::fs::create_dir_all(&scenarios)
+        .map_err(|e| format!("cannot create {}: {e}", scenarios.display()))?;
+    let file = scenarios.join("door-opening.toml");
+    std::fs::write(&file, crate::DEFAULT_SCENARIO)
+        .map_err(|e| format!("cannot write {}: {e}", file.display()))?;
+    Ok(dir)
+}
+
 /// Loads the deployment (file or embedded default), applying a name override.
 pub fn load_deployment(opts: &UpOptions) -> Result<(String, DeploymentConfig), String> {
     let text = match &opts.config {
@@ -284,22 +298,25 @@ pub fn load_deployment(opts: &UpOptions) -> Result<(String, DeploymentConfig), S
 /// Runs a deployment to completion; `stop` ends it early (wired to SIGINT/SIGTERM by the binary).
 pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
     let (text, dep) = load_deployment(opts)?;
-    crate::check::validate_sections(&dep, opts.config.as_deref())?;
-    let bins = bin_dir(opts)?;
     // children read the deployment from a file; relative paths resolve from the original's dir
     let dir = match &opts.config {
         Some(p) => p
             .parent()
             .map(Path::to_path_buf)
             .unwrap_or_else(|| PathBuf::from(".")),
-        None => std::env::temp_dir(),
+        None => embedded_default_dir()?,
     };
+    crate::check::validate_sections(&dep, &dir)?;
+    let bins = bin_dir(opts)?;
     let file = dir.join(format!(".tandem-{}-{}.toml", dep.name, std::process::id()));
     std::fs::write(&file, &text).map_err(|e| format!("cannot write {}: {e}", file.display()))?;
     let cfg = file.display().to_string();
     let duration = opts.duration_s.or(dep.duration_s);
     let result = run_processes(&dep, &bins, &cfg, duration, stop);
     let _ = std::fs::remove_file(&file);
+    if opts.config.is_none() {
+        let _ = std::fs::remove_dir_all(&dir);
+    }
     let (mut procs, elapsed) = result?;
     let summaries: Vec<ProcessReport> = procs
         .iter_mut()

@@ -7,10 +7,13 @@ use tandem_daemon::config::ControllerConfig;
 use tandem_daemon::controller::joint_pd::{JointPdOperator, JointPdRobot};
 use tandem_daemon::controller::seed000::{Seed000Operator, Seed000Robot};
 use tandem_daemon::controller::{OperatorController, RobotController};
-use tandem_daemon::site::{local::LocalSite, remote::RemoteSite, OutputCounters};
+use tandem_daemon::site::{
+    local::LocalSite, remote::RemoteSite, Component, EstopLatch, OutputCounters,
+};
 use tandem_runtime::ports::Ports;
-use tandem_runtime::{alloc, clock::WallClock, cycle, rt, signals::Signals, Clock};
-use tandem_runtime::{CycleTask, DeploymentConfig, LoopMetrics, Pacer, ProcessSummary};
+use tandem_runtime::process::{main_with, run_on_wall_clock};
+use tandem_runtime::{alloc, rt, signals::Signals};
+use tandem_runtime::{DeploymentConfig, ProcessSummary};
 
 #[global_allocator]
 static ALLOC: alloc::CountingAlloc = alloc::CountingAlloc;
@@ -37,41 +40,25 @@ struct Args {
 }
 
 fn main() -> ExitCode {
-    tandem_runtime::logging::init("tandemd");
-    match run(Args::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            tracing::error!("{e}");
-            ExitCode::FAILURE
-        }
-    }
+    main_with("tandemd", || run(Args::parse()))
 }
 
-fn outputs_json(o: &OutputCounters) -> serde_json::Value {
-    serde_json::json!({ "sent": o.sent, "sent_safe": o.sent_safe, "non_finite": o.non_finite, "clamped": o.clamped })
-}
-
-fn drive<T: CycleTask>(
-    dep: &DeploymentConfig,
-    task: &mut T,
-    duration: Option<f64>,
-    signals: &Signals,
-) -> (tandem_runtime::cycle::LoopOutcome, LoopMetrics, f64) {
-    let mut clock = WallClock;
-    let start = clock.now_ns();
-    let mut pacer = Pacer::new(dep.period_ns(), start);
-    let mut metrics = LoopMetrics::new();
-    let max_cycles = duration.map(|d| (d * dep.rate_hz).round() as u64);
-    let outcome = cycle::run_loop(
-        &mut clock,
-        &mut pacer,
-        &mut metrics,
-        signals,
-        max_cycles,
-        task,
-    );
-    let secs = (clock.now_ns() - start) as f64 * 1e-9;
-    (outcome, metrics, secs)
+/// The figures both sites add to their exit summary.
+fn site_extra(
+    s: &mut ProcessSummary,
+    o: &OutputCounters,
+    law: &Component,
+    teleop: &Component,
+    estop: &EstopLatch,
+) {
+    let outputs = serde_json::json!({ "sent": o.sent, "sent_safe": o.sent_safe, "non_finite": o.non_finite, "clamped": o.clamped });
+    s.extra.insert("outputs".into(), outputs);
+    s.extra
+        .insert("law_activations".into(), law.activations.into());
+    s.extra
+        .insert("teleop_activations".into(), teleop.activations.into());
+    s.extra
+        .insert("estop_requests".into(), estop.requests.into());
 }
 
 fn run(args: Args) -> Result<(), String> {
@@ -133,16 +120,8 @@ fn run_local<C: OperatorController>(
     let mut site = LocalSite::open(dep, &ports, controller)?;
     let rt_report = rt::setup(&dep.rt).map_err(|e| e.to_string())?;
     tracing::info!(law, ?rt_report, "operator site running");
-    let (outcome, metrics, secs) = drive(dep, &mut site, duration, signals);
-    let mut s = ProcessSummary::from_loop(name, &outcome, &metrics, secs);
-    s.extra
-        .insert("outputs".into(), outputs_json(&site.outputs));
-    s.extra
-        .insert("law_activations".into(), site.law.activations.into());
-    s.extra
-        .insert("teleop_activations".into(), site.teleop.activations.into());
-    s.extra
-        .insert("estop_requests".into(), site.estop.requests.into());
+    let mut s = run_on_wall_clock(name, dep, duration, signals, &mut site);
+    site_extra(&mut s, &site.outputs, &site.law, &site.teleop, &site.estop);
     s.print();
     Ok(())
 }
@@ -159,16 +138,8 @@ fn run_remote<C: RobotController>(
     let mut site = RemoteSite::open(dep, &ports, controller)?;
     let rt_report = rt::setup(&dep.rt).map_err(|e| e.to_string())?;
     tracing::info!(law, ?rt_report, "robot site running");
-    let (outcome, metrics, secs) = drive(dep, &mut site, duration, signals);
-    let mut s = ProcessSummary::from_loop(name, &outcome, &metrics, secs);
-    s.extra
-        .insert("outputs".into(), outputs_json(&site.outputs));
-    s.extra
-        .insert("law_activations".into(), site.law.activations.into());
-    s.extra
-        .insert("teleop_activations".into(), site.teleop.activations.into());
-    s.extra
-        .insert("estop_requests".into(), site.estop.requests.into());
+    let mut s = run_on_wall_clock(name, dep, duration, signals, &mut site);
+    site_extra(&mut s, &site.outputs, &site.law, &site.teleop, &site.estop);
     s.print();
     Ok(())
 }

@@ -9,8 +9,9 @@ use tandem_ipc::source;
 use tandem_model::{Pantograph, Phantom};
 use tandem_runtime::config::{ConfigError, DeviceConfig};
 use tandem_runtime::ports::Ports;
-use tandem_runtime::{alloc, clock::WallClock, cycle, rt, signals::Signals, Clock};
-use tandem_runtime::{DeploymentConfig, LoopMetrics, Pacer, ProcessSummary};
+use tandem_runtime::process::{main_with, run_on_wall_clock};
+use tandem_runtime::DeploymentConfig;
+use tandem_runtime::{alloc, rt, signals::Signals};
 use tandem_shim::plugin::PluginDriver;
 use tandem_shim::sim::haptic::{PANTOGRAPH_GUESS, PHANTOM_GUESS};
 use tandem_shim::sim::scenario::{script_for_task, SimDeviceParams};
@@ -41,14 +42,7 @@ struct Args {
 }
 
 fn main() -> ExitCode {
-    tandem_runtime::logging::init("tandem-shim");
-    match run(Args::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            tracing::error!("{e}");
-            ExitCode::FAILURE
-        }
-    }
+    main_with("tandem-shim", || run(Args::parse()))
 }
 
 fn sim_device<M: HapticModel<N>, const N: usize>(
@@ -174,29 +168,11 @@ fn serve<D: Driver>(driver: D, cfg: ShimConfig, ctx: &Ctx, kind: &str) -> Result
     let rt_report = rt::setup(&dep.rt).map_err(|e| e.to_string())?;
     tracing::info!(device = %device, kind, ?rt_report, "shim running");
 
-    let mut clock = WallClock;
-    let start = clock.now_ns();
-    let mut pacer = Pacer::new(dep.period_ns(), start);
-    let mut metrics = LoopMetrics::new();
-    let max_cycles = ctx.args.duration.map(|d| (d * dep.rate_hz).round() as u64);
-    let outcome = cycle::run_loop(
-        &mut clock,
-        &mut pacer,
-        &mut metrics,
-        &signals,
-        max_cycles,
-        &mut shim,
-    );
+    let mut s = run_on_wall_clock(ctx.process, dep, ctx.args.duration, &signals, &mut shim);
     // stopping: the device goes to its safe state before the process exits
     let _ = shim.driver.safe();
     shim.driver.close();
     let c = shim.counters;
-    let mut s = ProcessSummary::from_loop(
-        ctx.process,
-        &outcome,
-        &metrics,
-        (clock.now_ns() - start) as f64 * 1e-9,
-    );
     s.extra.insert(
         "shim".into(),
         serde_json::json!({

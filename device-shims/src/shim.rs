@@ -2,19 +2,15 @@
 //! condition it, and apply it — or the device's safe state when commands stop, turn invalid, or
 //! the shim is stopping.
 //!
-//! Command watchdog: no fresh valid command for `command_timeout` ⇒ safe state (counted as a
-//! trip). The shim resumes only when the controller again sends [`RESUME_AFTER`] consecutive
-//! fresh, valid, active commands (not flagged `SAFE_STATE`), so a stale or one-off sample never
-//! re-arms the device.
+//! Command watchdog: [`CommandWatchdog`] (shared with the plant): no fresh valid command for
+//! `command_timeout` ⇒ safe state; resume only after `RESUME_AFTER` consecutive fresh, valid,
+//! active commands.
 
 use crate::driver::{Driver, DriverError};
-use tandem_ipc::validate::SequenceGuard;
 use tandem_ipc::{flags, JointCommand, JointState, Limits, Validate, MAX_JOINTS};
 use tandem_runtime::ports::{drain, publish, ChannelKind, PortError, Ports, Pub, Sub};
+use tandem_runtime::watchdog::{Admit, CommandWatchdog};
 use tandem_runtime::{Cycle, CycleTask, LoopControl, LoopMetrics};
-
-/// Consecutive good commands needed to leave the safe state.
-pub const RESUME_AFTER: u32 = 3;
 
 /// Shim settings from the deployment.
 #[derive(Debug, Clone)]
@@ -46,10 +42,7 @@ pub struct Shim<D: Driver> {
     state: JointState,
     limits: Limits,
     torque_max: [f64; MAX_JOINTS],
-    guard: SequenceGuard,
-    last_good_ns: Option<u64>,
-    good_streak: u32,
-    in_safe: bool,
+    watchdog: CommandWatchdog,
     torque: [f64; MAX_JOINTS],
     seq: u64,
     pub counters: ShimCounters,
@@ -85,6 +78,7 @@ impl<D: Driver> Shim<D> {
         let dof = desc.dof.min(MAX_JOINTS as u32);
         let mut limits = Limits::physical(dof);
         limits.effort_abs_max = 1e4;
+        let timeout_ns = cfg.command_timeout_ns;
         Ok(Self {
             driver,
             cfg,
@@ -95,10 +89,7 @@ impl<D: Driver> Shim<D> {
             state: JointState::zeroed(),
             limits,
             torque_max: desc.torque_max,
-            guard: SequenceGuard::default(),
-            last_good_ns: None,
-            good_streak: 0,
-            in_safe: true,
+            watchdog: CommandWatchdog::new(timeout_ns),
             torque: [0.0; MAX_JOINTS],
             seq: 0,
             counters: ShimCounters::default(),
@@ -107,45 +98,35 @@ impl<D: Driver> Shim<D> {
 
     /// True while the device is held in its safe state.
     pub fn in_safe_state(&self) -> bool {
-        self.in_safe
+        self.watchdog.in_safe()
     }
 
     fn take_commands(&mut self, now_ns: u64, m: &mut LoopMetrics) {
-        let (guard, limits, torque, streak, last_good, counters) = (
-            &mut self.guard,
+        let (watchdog, limits, torque, counters) = (
+            &mut self.watchdog,
             &self.limits,
             &mut self.torque,
-            &mut self.good_streak,
-            &mut self.last_good_ns,
             &mut self.counters,
         );
         let max = &self.torque_max;
         let received = drain(&self.command_sub, |c| {
-            let ok = c.validate(limits).is_ok()
-                && c.mode == tandem_ipc::command_mode::TORQUE
-                && guard.check(&c.header, now_ns, 1_000_000_000).is_ok();
-            if !ok {
-                counters.commands_rejected += 1;
-                *streak = 0;
-                return;
-            }
-            if c.header.flags & flags::SAFE_STATE != 0 {
-                // the controller itself asks for the safe state
-                *streak = 0;
-                *last_good = None;
-                return;
-            }
-            m.record_input_age(now_ns.saturating_sub(c.header.stamp_ns));
-            for i in 0..limits.dof as usize {
-                let lim = max[i].abs();
-                let t = c.torque[i].clamp(-lim, lim);
-                if t != c.torque[i] {
-                    counters.torques_clamped += 1;
+            let content_ok =
+                c.validate(limits).is_ok() && c.mode == tandem_ipc::command_mode::TORQUE;
+            match watchdog.admit(&c.header, content_ok, now_ns) {
+                Admit::Reject => counters.commands_rejected += 1,
+                Admit::SafeRequested => {}
+                Admit::Apply => {
+                    m.record_input_age(now_ns.saturating_sub(c.header.stamp_ns));
+                    for i in 0..limits.dof as usize {
+                        let lim = max[i].abs();
+                        let t = c.torque[i].clamp(-lim, lim);
+                        if t != c.torque[i] {
+                            counters.torques_clamped += 1;
+                        }
+                        torque[i] = t;
+                    }
                 }
-                torque[i] = t;
             }
-            *streak = streak.saturating_add(1);
-            *last_good = Some(now_ns);
         });
         m.samples_received += received;
         m.samples_rejected = self.counters.commands_rejected;
@@ -164,32 +145,24 @@ impl<D: Driver> CycleTask for Shim<D> {
         if read.is_err() {
             self.state.header.flags &= !flags::VALID;
         }
-        if self.in_safe {
+        if self.watchdog.in_safe() {
             self.state.header.flags |= flags::SAFE_STATE;
         }
         publish(&self.state_pub, &self.state);
 
         // 2. commands, watchdog, safe state
         self.take_commands(c.now_ns, m);
-        let fresh = self
-            .last_good_ns
-            .is_some_and(|t| c.now_ns.saturating_sub(t) <= self.cfg.command_timeout_ns);
-        if self.in_safe {
-            if fresh && self.good_streak >= RESUME_AFTER {
-                self.in_safe = false;
-            }
-        } else if !fresh {
-            self.in_safe = true;
-            self.good_streak = 0;
+        let (in_safe, entered) = self.watchdog.update(c.now_ns);
+        if entered {
             self.counters.safe_entries += 1;
             m.watchdog_trips += 1;
         }
-        let wrote: Result<(), DriverError> = if self.in_safe {
+        let wrote: Result<(), DriverError> = if in_safe {
             self.driver.safe()
         } else {
             self.driver.write(&self.torque)
         };
-        if self.in_safe {
+        if in_safe {
             self.counters.cycles_in_safe += 1;
         } else {
             self.counters.commands_applied += 1;

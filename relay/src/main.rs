@@ -7,11 +7,10 @@ use tandem_ipc::{source, OperatorPacket, RelaySet, RelaySetReply, RobotPacket};
 use tandem_relay::impair::{Direction, RelayConfig};
 use tandem_relay::run::Hop;
 use tandem_runtime::ports::Ports;
+use tandem_runtime::process::{main_with, run_on_wall_clock};
 use tandem_runtime::status::StatusReporter;
-use tandem_runtime::{alloc, clock::WallClock, config, cycle, rt, signals::Signals, Clock};
-use tandem_runtime::{
-    Cycle, CycleTask, DeploymentConfig, LoopControl, LoopMetrics, Pacer, ProcessSummary,
-};
+use tandem_runtime::{alloc, config, rt, signals::Signals};
+use tandem_runtime::{Cycle, CycleTask, DeploymentConfig, LoopControl, LoopMetrics};
 
 #[global_allocator]
 static ALLOC: alloc::CountingAlloc = alloc::CountingAlloc;
@@ -31,14 +30,7 @@ struct Args {
 }
 
 fn main() -> ExitCode {
-    tandem_runtime::logging::init("tandem-relay");
-    match run(Args::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            tracing::error!("{e}");
-            ExitCode::FAILURE
-        }
-    }
+    main_with("tandem-relay", || run(Args::parse()))
 }
 
 type ControlServer =
@@ -185,13 +177,8 @@ fn run(args: Args) -> Result<(), String> {
         status: StatusReporter::open(&ports, "tandem-relay", source::RELAY)
             .map_err(|e| e.to_string())?,
         control: ports
-            .node
-            .service_builder(&ports.names.relay_control().map_err(|e| e.to_string())?)
-            .request_response::<RelaySet, RelaySetReply>()
-            .max_servers(1)
-            .max_clients(4)
-            .open_or_create()
-            .map_err(|e| format!("relay control service: {e:?}"))?
+            .relay_control()
+            .map_err(|e| e.to_string())?
             .server_builder()
             .create()
             .map_err(|e| format!("relay control server: {e:?}"))?,
@@ -207,25 +194,7 @@ fn run(args: Args) -> Result<(), String> {
         "relay running"
     );
 
-    let mut clock = WallClock;
-    let start = clock.now_ns();
-    let mut pacer = Pacer::new(dep.period_ns(), start);
-    let mut metrics = LoopMetrics::new();
-    let max_cycles = args.duration.map(|d| (d * dep.rate_hz).round() as u64);
-    let outcome = cycle::run_loop(
-        &mut clock,
-        &mut pacer,
-        &mut metrics,
-        &signals,
-        max_cycles,
-        &mut relay,
-    );
-    let mut s = ProcessSummary::from_loop(
-        "tandem-relay",
-        &outcome,
-        &metrics,
-        (clock.now_ns() - start) as f64 * 1e-9,
-    );
+    let mut s = run_on_wall_clock("tandem-relay", &dep, args.duration, &signals, &mut relay);
     s.extra
         .insert("t1".into(), hop_json(&relay.t1, cfg.t1.delay_ms));
     s.extra

@@ -58,8 +58,9 @@ fn note() {
 
 /// Runs `f` (an iceoryx2 call) with its allocations counted as *transport* allocations, apart
 /// from tandem's own. iceoryx2 0.10 allocates one small block per loaned sample (the `Arc` of
-/// its `ChunkMutSharedState`, created in `Publisher::loan_uninit`); `tests/port_alloc.rs` pins
-/// that figure to exactly one per publish, so a change in iceoryx2 shows up.
+/// its `ChunkMutSharedState`, created in `Publisher::loan_uninit`), and a subscriber allocates
+/// when it connects to a newly appeared publisher; `tests/port_alloc.rs` pins the first figure
+/// to exactly one per publish and the steady-state receive to zero, so a change shows up.
 #[inline]
 pub fn transport<R>(f: impl FnOnce() -> R) -> R {
     let _ = IN_TRANSPORT.try_with(|c| c.set(true));

@@ -13,11 +13,14 @@ pub mod cycle;
 pub mod logging;
 pub mod metrics;
 pub mod pacer;
+
 pub mod ports;
+pub mod process;
 pub mod rt;
 pub mod signals;
 pub mod status;
 pub mod summary;
+pub mod watchdog;
 
 pub use clock::{Clock, WallClock};
 pub use config::{ConfigError, DeploymentConfig};

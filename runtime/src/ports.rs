@@ -152,6 +152,33 @@ impl Ports {
     }
 }
 
+/// The relay's runtime-control service (request-response), with the QoS both ends share:
+/// one server (the relay), up to four clients.
+pub type RelayControl = iceoryx2::service::port_factory::request_response::PortFactory<
+    Svc,
+    tandem_ipc::RelaySet,
+    (),
+    tandem_ipc::RelaySetReply,
+    (),
+>;
+
+impl Ports {
+    /// Opens (or creates) the relay control service.
+    pub fn relay_control(&self) -> Result<RelayControl, PortError> {
+        let name = self.names.relay_control().map_err(|e| PortError {
+            what: e.to_string(),
+            service: String::new(),
+        })?;
+        self.node
+            .service_builder(&name)
+            .request_response::<tandem_ipc::RelaySet, tandem_ipc::RelaySetReply>()
+            .max_servers(1)
+            .max_clients(4)
+            .open_or_create()
+            .map_err(|e| err(e, &name))
+    }
+}
+
 /// Publishes a copy of `value` (loan, write, send). iceoryx2 0.10 makes one small heap
 /// allocation per loan; it is counted as a transport allocation (see [`crate::alloc::transport`]).
 /// Returns false on failure.
@@ -164,10 +191,15 @@ pub fn publish<T: Debug + Copy + ZeroCopySend + 'static>(p: &Pub<T>, value: &T) 
 }
 
 /// Hands every pending sample to `f`, oldest first; returns how many were received.
+///
+/// `receive` allocates nothing in steady state, but iceoryx2 0.10 allocates when it connects the
+/// subscriber to a publisher that appeared since the last call (a process started or restarted);
+/// that is counted as a transport allocation. `f` runs outside it, so its allocations count as
+/// tandem's own.
 #[inline]
 pub fn drain<T: Debug + Copy + ZeroCopySend + 'static>(s: &Sub<T>, mut f: impl FnMut(&T)) -> u64 {
     let mut n = 0;
-    while let Ok(Some(sample)) = s.receive() {
+    while let Ok(Some(sample)) = crate::alloc::transport(|| s.receive()) {
         f(&*sample);
         n += 1;
     }

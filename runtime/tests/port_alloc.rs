@@ -27,6 +27,7 @@ fn publish_and_drain_do_not_allocate() {
         drain(&s, |_| {});
     }
     let mut counts = [0u64; 2];
+    let mut receive_transport = 0;
     for i in 200..1200u64 {
         js.header = Header::valid(i, i, 0);
         let a = in_cycle_allocations();
@@ -34,9 +35,11 @@ fn publish_and_drain_do_not_allocate() {
         publish(&p, &js);
         set_in_cycle(false);
         let b = in_cycle_allocations();
+        let tb = transport_allocations();
         set_in_cycle(true);
         let n = drain(&s, |_| {});
         set_in_cycle(false);
+        receive_transport += transport_allocations() - tb;
         assert_eq!(n, 1);
         counts[0] += b - a;
         counts[1] += in_cycle_allocations() - b;
@@ -45,6 +48,10 @@ fn publish_and_drain_do_not_allocate() {
         counts,
         [0, 0],
         "tandem's allocations in [publish, drain] over 1000 cycles"
+    );
+    assert_eq!(
+        receive_transport, 0,
+        "iceoryx2 receive allocated in steady state"
     );
     // iceoryx2's own: exactly one block per loaned sample (documented in alloc::transport)
     let t0 = transport_allocations();

@@ -6,8 +6,9 @@ use std::process::ExitCode;
 use tandem_plant::process::summary_json;
 use tandem_plant::{Plant, PlantConfig, PlantProcess};
 use tandem_runtime::ports::Ports;
-use tandem_runtime::{alloc, clock::WallClock, cycle, rt, signals::Signals, Clock};
-use tandem_runtime::{DeploymentConfig, LoopMetrics, Pacer, ProcessSummary};
+use tandem_runtime::process::{main_with, run_on_wall_clock};
+use tandem_runtime::DeploymentConfig;
+use tandem_runtime::{alloc, rt, signals::Signals};
 
 #[global_allocator]
 static ALLOC: alloc::CountingAlloc = alloc::CountingAlloc;
@@ -27,14 +28,7 @@ struct Args {
 }
 
 fn main() -> ExitCode {
-    tandem_runtime::logging::init("tandem-plant");
-    match run(Args::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            tracing::error!("{e}");
-            ExitCode::FAILURE
-        }
-    }
+    main_with("tandem-plant", || run(Args::parse()))
 }
 
 fn run(args: Args) -> Result<(), String> {
@@ -47,25 +41,7 @@ fn run(args: Args) -> Result<(), String> {
     let rt_report = rt::setup(&dep.rt).map_err(|e| e.to_string())?;
     tracing::info!(mode = ?proc.plant.cfg.wheel_mode, substeps = proc.plant.cfg.substeps, ?rt_report, "plant running");
 
-    let mut clock = WallClock;
-    let start = clock.now_ns();
-    let mut pacer = Pacer::new(dep.period_ns(), start);
-    let mut metrics = LoopMetrics::new();
-    let max_cycles = args.duration.map(|d| (d * dep.rate_hz).round() as u64);
-    let outcome = cycle::run_loop(
-        &mut clock,
-        &mut pacer,
-        &mut metrics,
-        &signals,
-        max_cycles,
-        &mut proc,
-    );
-    let mut s = ProcessSummary::from_loop(
-        "tandem-plant",
-        &outcome,
-        &metrics,
-        (clock.now_ns() - start) as f64 * 1e-9,
-    );
+    let mut s = run_on_wall_clock("tandem-plant", &dep, args.duration, &signals, &mut proc);
     s.extra.insert("plant".into(), summary_json(&proc));
     s.print();
     Ok(())

@@ -8,12 +8,11 @@
 //!
 //! Watchdog: no fresh valid command for `command_timeout` ⇒ safe state: wheel set-points 0
 //! (torque mode: wheel torques damp the wheels), arm torque = gravity compensation − damping·q̇,
-//! torque-limited. Resume after [`RESUME_AFTER`] consecutive fresh valid commands not flagged
-//! `SAFE_STATE`.
+//! torque-limited. The watchdog is the shared [`CommandWatchdog`]: resume after
+//! `RESUME_AFTER` consecutive fresh valid commands not flagged `SAFE_STATE`.
 
 use crate::config::WheelMode;
 use crate::sim::{Plant, PlantInput};
-use tandem_ipc::validate::SequenceGuard;
 use tandem_ipc::{
     command_mode, device_kind, flags, source, units, write_name, DeviceDescriptor, GroundTruth,
     Header, JointCommand, JointState, Limits, Validate,
@@ -21,10 +20,8 @@ use tandem_ipc::{
 use tandem_model::gen3::{GEN3_EFFORT_LIMITS, GEN3_POSITION_LIMITS, GEN3_VELOCITY_LIMITS};
 use tandem_runtime::ports::{drain, publish, ChannelKind, PortError, Ports, Pub, Sub};
 use tandem_runtime::status::StatusReporter;
+use tandem_runtime::watchdog::{Admit, CommandWatchdog};
 use tandem_runtime::{Cycle, CycleTask, LoopControl, LoopMetrics};
-
-/// Consecutive good commands needed to leave the safe state.
-pub const RESUME_AFTER: u32 = 3;
 /// WMM input count.
 pub const PLANT_DOF: u32 = 11;
 
@@ -45,12 +42,8 @@ pub struct CommandGate {
     pub mode: WheelMode,
     pub wheel_speed_max: f64,
     pub wheel_torque_max: f64,
-    pub timeout_ns: u64,
     limits: Limits,
-    guard: SequenceGuard,
-    last_good_ns: Option<u64>,
-    streak: u32,
-    pub in_safe: bool,
+    pub watchdog: CommandWatchdog,
     pub input: PlantInput,
     pub counters: PlantCounters,
 }
@@ -68,12 +61,8 @@ impl CommandGate {
             mode,
             wheel_speed_max,
             wheel_torque_max,
-            timeout_ns,
             limits,
-            guard: SequenceGuard::default(),
-            last_good_ns: None,
-            streak: 0,
-            in_safe: true,
+            watchdog: CommandWatchdog::new(timeout_ns),
             input: PlantInput::default(),
             counters: PlantCounters::default(),
         }
@@ -85,18 +74,14 @@ impl CommandGate {
             WheelMode::Velocity => c.mode == command_mode::MIXED && c.mixed_split == 4,
             WheelMode::Torque => c.mode == command_mode::TORQUE,
         };
-        let ok = mode_ok
-            && c.validate(&self.limits).is_ok()
-            && self.guard.check(&c.header, now_ns, 1_000_000_000).is_ok();
-        if !ok {
-            self.counters.commands_rejected += 1;
-            self.streak = 0;
-            return;
-        }
-        if c.header.flags & flags::SAFE_STATE != 0 {
-            self.streak = 0;
-            self.last_good_ns = None;
-            return;
+        let content_ok = mode_ok && c.validate(&self.limits).is_ok();
+        match self.watchdog.admit(&c.header, content_ok, now_ns) {
+            Admit::Reject => {
+                self.counters.commands_rejected += 1;
+                return;
+            }
+            Admit::SafeRequested => return,
+            Admit::Apply => {}
         }
         m.record_input_age(now_ns.saturating_sub(c.header.stamp_ns));
         let mut clamped = false;
@@ -121,31 +106,21 @@ impl CommandGate {
         if clamped {
             self.counters.commands_clamped += 1;
         }
-        self.streak = self.streak.saturating_add(1);
-        self.last_good_ns = Some(now_ns);
     }
 
     /// Watchdog update after the cycle's commands are in. Returns true while in safe state.
     pub fn update(&mut self, now_ns: u64, m: &mut LoopMetrics) -> bool {
-        let fresh = self
-            .last_good_ns
-            .is_some_and(|t| now_ns.saturating_sub(t) <= self.timeout_ns);
-        if self.in_safe {
-            if fresh && self.streak >= RESUME_AFTER {
-                self.in_safe = false;
-            }
-        } else if !fresh {
-            self.in_safe = true;
-            self.streak = 0;
+        let (in_safe, entered) = self.watchdog.update(now_ns);
+        if entered {
             self.counters.safe_entries += 1;
             m.watchdog_trips += 1;
         }
-        if self.in_safe {
+        if in_safe {
             self.counters.cycles_in_safe += 1;
         } else {
             self.counters.commands_applied += 1;
         }
-        self.in_safe
+        in_safe
     }
 }
 
@@ -326,7 +301,7 @@ impl CycleTask for PlantProcess {
 
     fn housekeeping(&mut self, c: &Cycle, m: &mut LoopMetrics, overruns: u64) -> LoopControl {
         let r = &mut self.status.record;
-        r.state_flags = if self.gate.in_safe {
+        r.state_flags = if self.gate.watchdog.in_safe() {
             flags::SAFE_STATE
         } else {
             0

@@ -1,7 +1,7 @@
 //! A **joint-space PD position–position coupling**, the honest stand-in used until the paper's
 //! laws run in the daemon. Not the seed-000 scheme.
 //!
-//! Operator site: each device is held near its home posture by a weak joint PD, plus a
+//! Operator site: each device is held near its posture at activation by a weak joint PD, plus a
 //! force-feedback term pulling it towards the robot's (delayed) joint posture. Robot site: arm
 //! joints 1–3 track `q_re0 + scale · q_dev1` (delayed), the platform drives with wheel speeds
 //! proportional to device 2's displacement, the other arm joints hold `q_re0`; gravity is not
@@ -52,20 +52,32 @@ fn signal(dim: usize, x: &[f64], xd: &[f64], f: &[f64]) -> TaskSignal {
 #[derive(Debug, Default)]
 pub struct JointPdOperator {
     pub gains: JointPdGains,
+    /// Device postures at activation.
+    home: [[f64; MAX_JOINTS]; 2],
+    /// Displacements from `home` this cycle.
+    displacement: [[f64; MAX_JOINTS]; 2],
     seq: u64,
 }
 
 impl OperatorController for JointPdOperator {
-    fn activate(&mut self, _input: &OperatorIn) {}
+    /// Takes the devices' postures at activation as their homes (a clutch): the coupling works
+    /// on displacements from there, so activation never produces a jump.
+    fn activate(&mut self, input: &OperatorIn) {
+        for (home, d) in self.home.iter_mut().zip(&input.devices) {
+            *home = d.q;
+        }
+    }
     fn step(&mut self, input: &OperatorIn, out: &mut OperatorOut) {
         let g = &self.gains;
         for (k, d) in input.devices.iter().enumerate() {
             for i in 0..d.dof {
-                let mut t = -g.device_kp * d.q[i] - g.device_kd * d.qd[i];
+                let dq = d.q[i] - self.home[k][i];
+                self.displacement[k][i] = dq;
+                let mut t = -g.device_kp * dq - g.device_kd * d.qd[i];
                 if input.robot_fresh && k == 0 && i < 3 {
                     // robot's arm joint offset, reflected back
                     let robot = input.robot.channels[0].x[i];
-                    t += g.feedback_kp * (robot / g.arm_scale - d.q[i]);
+                    t += g.feedback_kp * (robot / g.arm_scale - dq);
                 }
                 out.torque[k][i] = t;
             }
@@ -75,7 +87,7 @@ impl OperatorController for JointPdOperator {
         out.packet.channel_count = 2;
         for (k, d) in input.devices.iter().enumerate() {
             let n = d.dof.min(6);
-            out.packet.channels[k] = signal(n, &d.q, &d.qd, &d.f_h);
+            out.packet.channels[k] = signal(n, &self.displacement[k], &d.qd, &d.f_h);
         }
     }
 }
@@ -133,5 +145,36 @@ impl RobotController for JointPdRobot {
         let arm_xd = [input.v_re[4], input.v_re[5], input.v_re[6]];
         out.packet.channels[0] = signal(3, &arm_x, &arm_xd, &input.f_ee);
         out.packet.channels[1] = signal(2, &input.q_re[..2], &[0.0, 0.0], &[0.0, 0.0]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn input(q0: f64) -> OperatorIn {
+        let mut i = OperatorIn::default();
+        for (k, d) in i.devices.iter_mut().enumerate() {
+            d.dof = 3 - k;
+            d.fresh = true;
+            d.q[..d.dof].fill(q0);
+        }
+        i
+    }
+
+    #[test]
+    fn operator_couples_displacements_from_activation() {
+        let mut c = JointPdOperator::default();
+        let mut out = OperatorOut::default();
+        c.activate(&input(1.2));
+        c.step(&input(1.2), &mut out);
+        assert!(out.torque.iter().flatten().all(|t| *t == 0.0));
+        assert!(out.packet.channels[1].x[..2].iter().all(|x| *x == 0.0));
+        c.step(&input(1.3), &mut out);
+        assert!(
+            out.torque[0][0] < 0.0,
+            "restoring torque towards the activation posture"
+        );
+        assert!((out.packet.channels[1].x[0] - 0.1).abs() < 1e-12);
     }
 }

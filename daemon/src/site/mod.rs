@@ -9,6 +9,7 @@ use tandem_ipc::validate::SequenceGuard;
 use tandem_ipc::{lifecycle, ControlRequest, HasHeader, Limits, Validate};
 use tandem_runtime::metrics::LoopMetrics;
 use tandem_runtime::ports::{drain, Sub};
+use tandem_runtime::status::StatusReporter;
 
 /// Latest accepted sample of one input stream and its watchdog.
 pub struct InputTrack<T: Copy> {
@@ -137,6 +138,35 @@ impl EstopLatch {
             }
         });
     }
+}
+
+/// Publishes a site's status record: lifecycle of its law, SAFE_STATE/ESTOP flags, and in
+/// `extra[0]` whether the teleop link is up, `extra[1]` the age of the newest packet from the
+/// other site (ms).
+#[allow(clippy::too_many_arguments)]
+pub fn publish_status(
+    status: &mut StatusReporter,
+    law: &Component,
+    teleop: &Component,
+    estop: &EstopLatch,
+    teleop_age_ms: f64,
+    now_ns: u64,
+    m: &LoopMetrics,
+    overruns: u64,
+) {
+    let r = &mut status.record;
+    r.lifecycle = law.state;
+    r.state_flags = if law.active() {
+        0
+    } else {
+        tandem_ipc::flags::SAFE_STATE
+    };
+    if estop.latched {
+        r.state_flags |= tandem_ipc::flags::ESTOP;
+    }
+    r.extra[0] = f64::from(u8::from(teleop.active()));
+    r.extra[1] = teleop_age_ms;
+    status.publish(now_ns, m, overruns);
 }
 
 /// Makes a command value safe to send: non-finite → 0 (counted), then clamped to ±limit

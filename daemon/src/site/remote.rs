@@ -195,19 +195,17 @@ impl<C: RobotController> CycleTask for RemoteSite<C> {
     }
 
     fn housekeeping(&mut self, c: &Cycle, m: &mut LoopMetrics, overruns: u64) -> LoopControl {
-        let r = &mut self.status.record;
-        r.lifecycle = self.law.state;
-        r.state_flags = if self.law.active() {
-            0
-        } else {
-            flags::SAFE_STATE
-        };
-        if self.estop.latched {
-            r.state_flags |= flags::ESTOP;
-        }
-        r.extra[0] = f64::from(u8::from(self.teleop.active()));
-        r.extra[1] = c.now_ns.saturating_sub(self.operator.stamp_ns) as f64 * 1e-6;
-        self.status.publish(c.now_ns, m, overruns);
+        let age_ms = c.now_ns.saturating_sub(self.operator.stamp_ns) as f64 * 1e-6;
+        super::publish_status(
+            &mut self.status,
+            &self.law,
+            &self.teleop,
+            &self.estop,
+            age_ms,
+            c.now_ns,
+            m,
+            overruns,
+        );
         LoopControl::Continue
     }
 }
