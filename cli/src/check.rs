@@ -42,9 +42,7 @@ pub fn validate_sections(
         }
         SimDeviceParams::from_table(&d.params, &format!("device[{i}].params"))
             .map_err(|e| e.to_string())?;
-        if let Some((c, path)) =
-            script_for_task(&dep.scenario, &d.task, dir).map_err(|e| e.to_string())?
-        {
+        if let Some((c, path)) = script_for_task(dep, &d.task, dir).map_err(|e| e.to_string())? {
             match d.model.as_str() {
                 "phantom" => Script::<3>::from_config(&c, &path).map(|_| ()),
                 _ => Script::<2>::from_config(&c, &path).map(|_| ()),

@@ -2,6 +2,10 @@
 
 pub mod check;
 pub mod control;
+pub mod export;
+pub mod lockstep;
+pub mod report;
+pub mod soak;
 pub mod status;
 pub mod up;
 

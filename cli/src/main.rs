@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Duration;
-use tandem_cli::{check, control, status, up};
+use tandem_cli::{check, control, export, report, soak, status, up};
 
 #[derive(Parser)]
 #[command(
@@ -34,6 +34,64 @@ enum Cmd {
         /// Override the deployment name (isolates parallel runs on one machine).
         #[arg(long)]
         name: Option<String>,
+        /// Record every channel to an MCAP file (default: <deployment>-<unix time>.mcap).
+        #[arg(long, num_args = 0..=1, default_missing_value = "", value_name = "PATH")]
+        record: Option<PathBuf>,
+        /// Time base, overriding the file's `clock`: wall (real time) or stepped (the whole
+        /// deployment in lockstep by simulated time, as fast as it goes; --duration is simulated).
+        #[arg(long, value_name = "wall|stepped")]
+        clock: Option<String>,
+    },
+    /// Export a recording: the channels with their counts (--list), or one channel as CSV.
+    Export {
+        /// The MCAP file (`tandem up --record`).
+        file: PathBuf,
+        /// Channel: full service name or its tail (`plant/state`, `teleop/t1/rx`).
+        #[arg(long)]
+        channel: Option<String>,
+        /// CSV output file (default: stdout).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// List the channels and their message counts.
+        #[arg(long)]
+        list: bool,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Plots (PNG) in the manner of the paper's figures and a Table III-style table.
+    Report {
+        /// The MCAP file (`tandem up --record`).
+        file: PathBuf,
+        /// Directory for the PNGs (default: <file stem>-report next to the file).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run a deployment for hours with injected delay/jitter/loss and looping operator scripts.
+    Soak {
+        /// Deployment file (default: the embedded default).
+        config: Option<PathBuf>,
+        /// How long, e.g. 3600, 90s, 30m, 1h.
+        #[arg(long, default_value = "1h")]
+        duration: String,
+        /// jitter-loss (default), bursty, sine, or a TOML file with a [relay] table.
+        #[arg(long)]
+        delay_profile: Option<String>,
+        /// Override the deployment name.
+        #[arg(long)]
+        name: Option<String>,
+        /// Directory for the recording.
+        #[arg(long, default_value = ".")]
+        out: PathBuf,
+        /// Seconds between checkpoint lines in the log.
+        #[arg(long, default_value_t = 60.0)]
+        checkpoint: f64,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+        #[arg(long)]
+        json: bool,
     },
     /// Validate a deployment file and report the delay-stability analysis of its gains.
     Check {
@@ -120,6 +178,32 @@ fn json<T: serde::Serialize>(v: &T) -> Result<String, String> {
     serde_json::to_string_pretty(v).map_err(|e| e.to_string())
 }
 
+/// A flag set by SIGINT/SIGTERM.
+fn stop_flag() -> Result<Arc<AtomicBool>, String> {
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, Arc::clone(&stop)).map_err(|e| e.to_string())?;
+    }
+    Ok(stop)
+}
+
+/// `3600`, `90s`, `30m`, `1h` → seconds.
+fn parse_duration(s: &str) -> Result<f64, String> {
+    let t = s.trim();
+    let (num, scale) = match t.char_indices().last() {
+        Some((i, 'h')) => (&t[..i], 3600.0),
+        Some((i, 'm')) => (&t[..i], 60.0),
+        Some((i, 's')) => (&t[..i], 1.0),
+        _ => (t, 1.0),
+    };
+    match num.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v * scale),
+        _ => Err(format!(
+            "--duration = {s:?}: a positive number of seconds, or with s, m or h"
+        )),
+    }
+}
+
 fn run(cli: Cli) -> Result<bool, String> {
     match cli.cmd {
         Cmd::Up {
@@ -127,16 +211,17 @@ fn run(cli: Cli) -> Result<bool, String> {
             duration,
             json: as_json,
             name,
+            record,
+            clock,
         } => {
-            let stop = Arc::new(AtomicBool::new(false));
-            for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-                signal_hook::flag::register(sig, Arc::clone(&stop)).map_err(|e| e.to_string())?;
-            }
+            let stop = stop_flag()?;
             let opts = up::UpOptions {
                 config,
                 duration_s: duration,
                 name,
                 bin_dir: None,
+                record,
+                clock,
             };
             let report = up::up(&opts, &stop)?;
             if as_json {
@@ -145,6 +230,76 @@ fn run(cli: Cli) -> Result<bool, String> {
                 print!("{}", up::render(&report));
             }
             Ok(report.ok)
+        }
+        Cmd::Export {
+            file,
+            channel,
+            out,
+            list,
+            json: as_json,
+        } => {
+            if list || channel.is_none() {
+                let chs = export::list_file(&file)?;
+                if as_json {
+                    println!("{}", json(&chs)?);
+                } else {
+                    print!("{}", export::render_list(&chs));
+                }
+                return Ok(true);
+            }
+            let channel = channel.unwrap_or_default();
+            let (csv, rows) = export::csv_file(&file, &channel)?;
+            match out {
+                Some(p) => {
+                    std::fs::write(&p, csv).map_err(|e| format!("{}: {e}", p.display()))?;
+                    eprintln!("{rows} rows of {channel} written to {}", p.display());
+                }
+                None => print!("{csv}"),
+            }
+            Ok(true)
+        }
+        Cmd::Report {
+            file,
+            out,
+            json: as_json,
+        } => {
+            let dir = out.unwrap_or_else(|| report::default_out_dir(&file));
+            let r = report::report_file(&file, &dir)?;
+            if as_json {
+                println!("{}", json(&r)?);
+            } else {
+                print!("{}", report::render(&r));
+            }
+            Ok(true)
+        }
+        Cmd::Soak {
+            config,
+            duration,
+            delay_profile,
+            name,
+            out,
+            checkpoint,
+            quiet,
+            json: as_json,
+        } => {
+            let stop = stop_flag()?;
+            let opts = soak::SoakOptions {
+                config,
+                duration_s: parse_duration(&duration)?,
+                delay_profile,
+                name,
+                bin_dir: None,
+                out_dir: out,
+                checkpoint_s: checkpoint,
+                progress: !quiet,
+            };
+            let r = soak::soak(&opts, stop)?;
+            if as_json {
+                println!("{}", json(&r)?);
+            } else {
+                print!("{}", soak::render(&r));
+            }
+            Ok(r.ok)
         }
         Cmd::Check {
             config,

@@ -2,11 +2,13 @@
 //! plant and one shim per device), supervise it, stop it cleanly on Ctrl-C/SIGTERM or after
 //! `--duration`, and summarise what every process reported.
 //!
-//! Start order: plant, shims, relay, robot site, operator site. Stop order: operator site, robot
+//! Start order: plant, shims, relay, robot site, operator site (only with devices: the
+//! trajectory-tracking scenarios have none). Stop order: operator site, robot
 //! site (devices and plant then see their command streams end and enter their safe states),
 //! relay, shims, plant; each gets SIGTERM and `STOP_GRACE` to exit before SIGKILL. A process that
 //! exits on its own during the run fails the run and stops the others.
 
+use crate::lockstep::{LockstepReport, Stepped};
 use serde::Serialize;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -31,6 +33,10 @@ pub struct UpOptions {
     pub name: Option<String>,
     /// Where the process binaries live; default: next to the running executable.
     pub bin_dir: Option<PathBuf>,
+    /// Override the deployment's `clock` (`wall` or `stepped`).
+    pub clock: Option<String>,
+    /// Record every channel to this MCAP file (`tandem-record`, started first, stopped last).
+    pub record: Option<PathBuf>,
 }
 
 /// One supervised process in the report.
@@ -64,6 +70,10 @@ pub struct UpReport {
     pub relay_t2: Option<DirectionReport>,
     /// iceoryx2 files of this deployment still present after every process exited.
     pub leftover_resources: Vec<String>,
+    /// The MCAP file written with `--record`.
+    pub recording: Option<String>,
+    /// The stepped run (`clock = "stepped"`): ticks, simulated and wall time, failure.
+    pub lockstep: Option<crate::lockstep::LockstepReport>,
     /// Every process exited 0 with a summary, none early, none killed.
     pub ok: bool,
 }
@@ -117,7 +127,13 @@ fn bin_dir(opts: &UpOptions) -> Result<PathBuf, String> {
 }
 
 /// The binaries `up` starts.
-pub const PROCESS_BINARIES: [&str; 4] = ["tandem-plant", "tandem-shim", "tandem-relay", "tandemd"];
+pub const PROCESS_BINARIES: [&str; 5] = [
+    "tandem-plant",
+    "tandem-shim",
+    "tandem-relay",
+    "tandemd",
+    "tandem-record",
+];
 
 fn spawn(bin: &Path, name: &str, args: &[&str]) -> Result<Proc, String> {
     let mut child = Command::new(bin)
@@ -278,7 +294,7 @@ pub fn embedded_default_dir() -> Result<PathBuf, String> {
     Ok(dir)
 }
 
-/// Loads the deployment (file or embedded default), applying a name override.
+/// Loads the deployment (file or embedded default), applying the name and clock overrides.
 pub fn load_deployment(opts: &UpOptions) -> Result<(String, DeploymentConfig), String> {
     let text = match &opts.config {
         Some(p) => std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?,
@@ -289,6 +305,9 @@ pub fn load_deployment(opts: &UpOptions) -> Result<(String, DeploymentConfig), S
         .map_err(|e: toml::de::Error| format!("config: {}", e.message()))?;
     if let Some(n) = &opts.name {
         table.insert("name".into(), toml::Value::String(n.clone()));
+    }
+    if let Some(c) = &opts.clock {
+        table.insert("clock".into(), toml::Value::String(c.clone()));
     }
     let text = toml::to_string(&table).map_err(|e| e.to_string())?;
     let dep = DeploymentConfig::from_toml(&text).map_err(|e| format!("config: {e}"))?;
@@ -312,12 +331,13 @@ pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
     std::fs::write(&file, &text).map_err(|e| format!("cannot write {}: {e}", file.display()))?;
     let cfg = file.display().to_string();
     let duration = opts.duration_s.or(dep.duration_s);
-    let result = run_processes(&dep, &bins, &cfg, duration, stop);
+    let record = opts.record.as_deref().map(|p| record_path(p, &dep.name));
+    let result = run_processes(&dep, &bins, &cfg, duration, stop, record.as_deref());
     let _ = std::fs::remove_file(&file);
     if opts.config.is_none() {
         let _ = std::fs::remove_dir_all(&dir);
     }
-    let (mut procs, elapsed) = result?;
+    let (mut procs, elapsed, lockstep) = result?;
     let summaries: Vec<ProcessReport> = procs
         .iter_mut()
         .map(|p| {
@@ -343,7 +363,8 @@ pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
     let ok = summaries
         .iter()
         .all(|p| p.exit_code == Some(0) && !p.killed && !p.exited_early && p.summary.is_some())
-        && leftover.is_empty();
+        && leftover.is_empty()
+        && lockstep.as_ref().is_none_or(|l| l.error.is_none());
     Ok(UpReport {
         deployment: dep.name.clone(),
         duration_s: elapsed,
@@ -351,6 +372,8 @@ pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
         relay_t2: direction(relay, "t2"),
         processes: summaries,
         leftover_resources: leftover,
+        lockstep,
+        recording: record.map(|p| p.display().to_string()),
         ok,
     })
 }
@@ -361,14 +384,20 @@ fn run_processes(
     cfg: &str,
     duration_s: Option<f64>,
     stop: &AtomicBool,
-) -> Result<(Vec<Proc>, f64), String> {
+    record: Option<&Path>,
+) -> Result<(Vec<Proc>, f64, Option<LockstepReport>), String> {
+    let mut stepped = Stepped::open(dep)?;
     let mut procs: Vec<Proc> = Vec::new();
-    let start_all = |procs: &mut Vec<Proc>| -> Result<(), String> {
+    let start_all = |procs: &mut Vec<Proc>, stepped: &mut Option<Stepped>| -> Result<(), String> {
+        if let Some(out) = record {
+            start_recorder(procs, bins, cfg, out)?;
+        }
         procs.push(spawn(
             &bins.join("tandem-plant"),
             "tandem-plant",
             &["--config", cfg],
         )?);
+        joined(procs, stepped)?;
         for d in &dep.devices {
             let name = format!("tandem-shim-{}", d.name);
             procs.push(spawn(
@@ -376,25 +405,32 @@ fn run_processes(
                 &name,
                 &["--config", cfg, "--device", &d.name],
             )?);
+            joined(procs, stepped)?;
         }
         procs.push(spawn(
             &bins.join("tandem-relay"),
             "tandem-relay",
             &["--config", cfg],
         )?);
+        joined(procs, stepped)?;
         procs.push(spawn(
             &bins.join("tandemd"),
             "tandemd-remote",
             &["--config", cfg, "--site", "remote"],
         )?);
-        procs.push(spawn(
-            &bins.join("tandemd"),
-            "tandemd-local",
-            &["--config", cfg, "--site", "local"],
-        )?);
+        joined(procs, stepped)?;
+        // no devices (the trajectory-tracking scenarios): no operator site
+        if !dep.devices.is_empty() {
+            procs.push(spawn(
+                &bins.join("tandemd"),
+                "tandemd-local",
+                &["--config", cfg, "--site", "local"],
+            )?);
+            joined(procs, stepped)?;
+        }
         Ok(())
     };
-    let started = start_all(&mut procs);
+    let started = start_all(&mut procs, &mut stepped);
     let t0 = Instant::now();
     if let Err(e) = started {
         for p in procs.iter_mut().rev() {
@@ -402,8 +438,12 @@ fn run_processes(
         }
         return Err(e);
     }
+    // stepped: `up` drives the clock until the run's simulated duration is over
+    let lockstep = stepped
+        .as_mut()
+        .map(|s| s.run(duration_s, stop, &mut || first_exit(&mut procs)));
     loop {
-        if stop.load(Ordering::Relaxed) {
+        if lockstep.is_some() || stop.load(Ordering::Relaxed) {
             break;
         }
         if duration_s.is_some_and(|d| t0.elapsed().as_secs_f64() >= d) {
@@ -423,10 +463,79 @@ fn run_processes(
         std::thread::sleep(Duration::from_millis(20));
     }
     let elapsed = t0.elapsed().as_secs_f64();
+    if let Some(s) = &stepped {
+        // the clock stopped them: the participants exit on their own
+        let t = Instant::now();
+        while t.elapsed() < STOP_GRACE
+            && !procs
+                .iter_mut()
+                .filter(|p| s.is_participant(&p.name))
+                .all(poll_exit)
+        {
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
     for p in procs.iter_mut().rev() {
         stop_process(p);
     }
-    Ok((procs, elapsed))
+    Ok((procs, elapsed, lockstep))
+}
+
+/// Stepped runs: waits until the process just started joined the clock.
+fn joined(procs: &mut [Proc], stepped: &mut Option<Stepped>) -> Result<(), String> {
+    let Some(s) = stepped else { return Ok(()) };
+    let name = procs.last().map(|p| p.name.clone()).unwrap_or_default();
+    s.joined(&name, &mut || first_exit(procs))
+}
+
+/// Names the first process that exited unasked (and marks it so).
+fn first_exit(procs: &mut [Proc]) -> Option<String> {
+    for p in procs.iter_mut() {
+        if poll_exit(p) && !p.exited_early {
+            p.exited_early = true;
+            return Some(format!(
+                "{} exited during the run (code {:?})",
+                p.name, p.exit_code
+            ));
+        }
+    }
+    None
+}
+
+/// The recording's path: `p`, or `<deployment>-<unix time>.mcap` in the working directory when
+/// `--record` was given without a path (empty).
+pub fn record_path(p: &Path, deployment: &str) -> PathBuf {
+    if p.as_os_str().is_empty() {
+        let secs = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_secs());
+        PathBuf::from(format!("{deployment}-{secs}.mcap"))
+    } else {
+        p.to_path_buf()
+    }
+}
+
+/// How long `up` waits for the recorder to subscribe before starting the others.
+const RECORDER_READY: Duration = Duration::from_secs(10);
+
+/// Starts `tandem-record` and waits until it has subscribed to every channel (it creates the
+/// file after), so the recording starts with the first sample of every process.
+fn start_recorder(procs: &mut Vec<Proc>, bins: &Path, cfg: &str, out: &Path) -> Result<(), String> {
+    let _ = std::fs::remove_file(out);
+    let out_s = out.display().to_string();
+    procs.push(spawn(
+        &bins.join("tandem-record"),
+        "tandem-record",
+        &["--config", cfg, "--out", &out_s],
+    )?);
+    let t = Instant::now();
+    while !out.exists() {
+        if procs.last_mut().is_some_and(poll_exit) || t.elapsed() > RECORDER_READY {
+            return Err(format!("tandem-record did not start recording to {out_s}"));
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    Ok(())
 }
 
 /// Human-readable summary table.
@@ -440,6 +549,24 @@ pub fn render(r: &UpReport) -> String {
         r.duration_s,
         if r.ok { "OK" } else { "FAILED" }
     );
+    if let Some(l) = &r.lockstep {
+        let _ = writeln!(
+            s,
+            "stepped clock: {} ticks = {:.1} s simulated in {:.1} s wall ({:.1}x real time){}",
+            l.ticks,
+            l.simulated_s,
+            l.wall_s,
+            l.speedup,
+            if l.stopped_early {
+                ", stopped early"
+            } else {
+                ""
+            }
+        );
+        if let Some(e) = &l.error {
+            let _ = writeln!(s, "  {e}");
+        }
+    }
     let _ = writeln!(
         s,
         "{:<22} {:>4} {:>9} {:>8} {:>10} {:>9} {:>7} {:>9} {:>10}",
@@ -484,6 +611,9 @@ pub fn render(r: &UpReport) -> String {
                 d.configured_ms, d.measured_p50_ms, d.measured_p99_ms, d.delivered
             );
         }
+    }
+    if let Some(f) = &r.recording {
+        let _ = writeln!(s, "recording: {f}");
     }
     if !r.leftover_resources.is_empty() {
         let _ = writeln!(

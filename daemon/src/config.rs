@@ -3,6 +3,7 @@
 
 use crate::analysis::AnalysisInputs;
 use crate::gains::Gains;
+use nalgebra::{Matrix2, Matrix3, SMatrix};
 use serde::Deserialize;
 use tandem_runtime::config::{section, ConfigError};
 use tandem_runtime::DeploymentConfig;
@@ -134,5 +135,117 @@ impl ControllerConfig {
             mode,
             tertiary: self.tertiary,
         }
+    }
+}
+
+/// Device FK frame → teleop frame rotation of each task: `frame_rotation` of the scenario's
+/// `[scenario.primary]` / `[scenario.secondary]` (the same map the operator scripts use, see
+/// `config/scenarios/door-opening.toml`); identity where the scenario gives none.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TaskFrames {
+    pub primary: Matrix3<f64>,
+    pub secondary: Matrix2<f64>,
+}
+
+impl Default for TaskFrames {
+    fn default() -> Self {
+        Self {
+            primary: Matrix3::identity(),
+            secondary: Matrix2::identity(),
+        }
+    }
+}
+
+impl TaskFrames {
+    /// Reads the rotations from the deployment's scenario (`file` relative to `dir`).
+    pub fn from_deployment(
+        dep: &DeploymentConfig,
+        dir: &std::path::Path,
+    ) -> Result<Self, ConfigError> {
+        let (table, prefix) = dep.resolved_scenario(dir)?;
+        Ok(Self {
+            primary: rotation::<3>(&table, "primary", &prefix)?,
+            secondary: rotation::<2>(&table, "secondary", &prefix)?,
+        })
+    }
+}
+
+/// `[task] frame_rotation = [[…], …]`: a D×D orthonormal matrix (rows), identity if absent.
+fn rotation<const D: usize>(
+    scenario: &toml::Table,
+    task: &str,
+    prefix: &str,
+) -> Result<SMatrix<f64, D, D>, ConfigError> {
+    let field = format!("{prefix}.{task}.frame_rotation");
+    let Some(v) = scenario
+        .get(task)
+        .and_then(|t| t.as_table())
+        .and_then(|t| t.get("frame_rotation"))
+    else {
+        return Ok(SMatrix::identity());
+    };
+    let allowed = format!("a {D}x{D} orthonormal matrix as {D} rows of {D} numbers");
+    let bad = || ConfigError::new(field.clone(), v.to_string(), allowed.clone());
+    let rows = v.as_array().filter(|r| r.len() == D).ok_or_else(bad)?;
+    let mut m = SMatrix::<f64, D, D>::zeros();
+    for (i, row) in rows.iter().enumerate() {
+        let row = row.as_array().filter(|r| r.len() == D).ok_or_else(bad)?;
+        for (j, x) in row.iter().enumerate() {
+            m[(i, j)] = x
+                .as_float()
+                .or_else(|| x.as_integer().map(|n| n as f64))
+                .ok_or_else(bad)?;
+        }
+    }
+    let err = (m.transpose() * m - SMatrix::<f64, D, D>::identity())
+        .abs()
+        .max();
+    if err.is_nan() || err >= 1e-6 {
+        return Err(bad());
+    }
+    Ok(m)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn dep(scenario: &str) -> DeploymentConfig {
+        DeploymentConfig::from_toml(&format!("name = \"frames\"\n{scenario}")).unwrap()
+    }
+
+    #[test]
+    fn frames_default_to_identity_and_read_the_door_scenario() {
+        let here = std::path::Path::new(".");
+        assert_eq!(
+            TaskFrames::from_deployment(&dep(""), here).unwrap(),
+            TaskFrames::default()
+        );
+        let cfg = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../config");
+        let f = TaskFrames::from_deployment(
+            &dep("[scenario]\nfile = \"scenarios/door-opening.toml\"\n"),
+            &cfg,
+        )
+        .unwrap();
+        // Phantom: teleop y = -FK z, teleop z = FK y; pantograph: teleop x = FK y, y = -FK x
+        assert_eq!(
+            f.primary * nalgebra::Vector3::new(1.0, 2.0, 3.0),
+            nalgebra::Vector3::new(1.0, -3.0, 2.0)
+        );
+        assert_eq!(
+            f.secondary * nalgebra::Vector2::new(1.0, 2.0),
+            nalgebra::Vector2::new(2.0, -1.0)
+        );
+    }
+
+    #[test]
+    fn a_non_orthonormal_frame_is_refused_with_its_field() {
+        let e = TaskFrames::from_deployment(
+            &dep("[scenario.secondary]\nframe_rotation = [[2.0, 0.0], [0.0, 1.0]]\n"),
+            std::path::Path::new("."),
+        )
+        .unwrap_err();
+        assert_eq!(e.field, "scenario.secondary.frame_rotation");
+        assert!(e.allowed.contains("orthonormal"), "{e}");
     }
 }

@@ -2,11 +2,13 @@
 //!
 //! [`site`] is the runtime of each site (ports, watchdogs, lifecycle, conditioning);
 //! [`controller`] the interface a control scheme implements per site; [`laws`] the seed-000
-//! equations; [`gains`] the named gain profiles; [`analysis`] the delay-stability analyzer.
+//! equations; [`gains`] the named gain profiles; [`analysis`] the delay-stability analyzer;
+//! [`reload`] what a running site takes from its re-read config file on SIGHUP.
 
 pub mod analysis;
 pub mod config;
 pub mod controller;
 pub mod gains;
 pub mod laws;
+pub mod reload;
 pub mod site;

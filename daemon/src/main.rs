@@ -1,17 +1,20 @@
 //! `tandemd`: the tandem controller, one instance per site (`--site local|remote`).
 
 use clap::{Parser, ValueEnum};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use tandem_daemon::config::ControllerConfig;
 use tandem_daemon::controller::joint_pd::{JointPdOperator, JointPdRobot};
 use tandem_daemon::controller::seed000::{Seed000Operator, Seed000Robot};
 use tandem_daemon::controller::{OperatorController, RobotController};
+use tandem_daemon::reload::{apply_local, apply_remote, Reloader, SiteReload};
 use tandem_daemon::site::{
     local::LocalSite, remote::RemoteSite, Component, EstopLatch, OutputCounters,
 };
+use tandem_runtime::lockstep::Phase;
 use tandem_runtime::ports::Ports;
-use tandem_runtime::process::{main_with, run_on_wall_clock};
+use tandem_runtime::process::{main_with, run_on_clock};
+use tandem_runtime::service::{Hooks, Service};
 use tandem_runtime::{alloc, rt, signals::Signals};
 use tandem_runtime::{DeploymentConfig, ProcessSummary};
 
@@ -51,7 +54,7 @@ fn site_extra(
     teleop: &Component,
     estop: &EstopLatch,
 ) {
-    let outputs = serde_json::json!({ "sent": o.sent, "sent_safe": o.sent_safe, "non_finite": o.non_finite, "clamped": o.clamped });
+    let outputs = serde_json::json!({ "sent": o.sent, "sent_safe": o.sent_safe, "non_finite": o.non_finite, "clamped": o.clamped, "packets_refused": o.packets_refused });
     s.extra.insert("outputs".into(), outputs);
     s.extra
         .insert("law_activations".into(), law.activations.into());
@@ -67,11 +70,18 @@ fn run(args: Args) -> Result<(), String> {
         ControllerConfig::from_deployment(&dep, args.config.parent()).map_err(|e| e.to_string())?;
     let signals = Signals::install().map_err(|e| e.to_string())?;
     let seed000 = ctl.law == "seed000";
+    let svc = Svc {
+        config: &args.config,
+        reloader: Reloader::new(dep.clone(), ctl.clone(), gains.clone()),
+    };
     match args.site {
         Site::Local => {
             if seed000 {
-                let c = Seed000Operator::new(&gains)?;
-                run_local(&dep, c, "seed000", args.duration, &signals)
+                let dir = args.config.parent().unwrap_or(std::path::Path::new("."));
+                let frames = tandem_daemon::config::TaskFrames::from_deployment(&dep, dir)
+                    .map_err(|e| e.to_string())?;
+                let c = Seed000Operator::new(&gains)?.with_frames(frames);
+                run_local(&dep, c, "seed000", args.duration, &signals, svc)
             } else {
                 run_local(
                     &dep,
@@ -79,13 +89,14 @@ fn run(args: Args) -> Result<(), String> {
                     "joint-pd",
                     args.duration,
                     &signals,
+                    svc,
                 )
             }
         }
         Site::Remote => {
             if seed000 {
                 let c = Seed000Robot::new(&gains, ctl.robot_options())?;
-                run_remote(&dep, c, "seed000", args.duration, &signals)
+                run_remote(&dep, c, "seed000", args.duration, &signals, svc)
             } else {
                 let home = [
                     0.0,
@@ -102,9 +113,25 @@ fn run(args: Args) -> Result<(), String> {
                     "joint-pd",
                     args.duration,
                     &signals,
+                    svc,
                 )
             }
         }
+    }
+}
+
+/// What the service (systemd notification, SIGHUP reload) needs.
+struct Svc<'a> {
+    config: &'a Path,
+    reloader: Reloader,
+}
+
+impl Svc<'_> {
+    /// Starts the service thread (before the RT set-up, so it stays an ordinary thread).
+    fn start(self, name: &str, signals: &Signals) -> Result<Service<SiteReload>, String> {
+        let reloader = self.reloader;
+        let load = move |p: &Path| reloader.load(p);
+        Service::start(name, self.config, signals, Some(Box::new(load)))
     }
 }
 
@@ -114,14 +141,33 @@ fn run_local<C: OperatorController>(
     law: &str,
     duration: Option<f64>,
     signals: &Signals,
+    svc: Svc,
 ) -> Result<(), String> {
     let name = "tandemd-local";
+    let mut service = svc.start(name, signals)?;
     let ports = Ports::open(&dep.name, name).map_err(|e| e.to_string())?;
     let mut site = LocalSite::open(dep, &ports, controller)?;
     let rt_report = rt::setup(&dep.rt).map_err(|e| e.to_string())?;
     tracing::info!(law, ?rt_report, "operator site running");
-    let mut s = run_on_wall_clock(name, dep, duration, signals, &mut site);
+    // ready once the law runs (every device fresh); safe while it does not
+    let hooks = Hooks {
+        ready: |s: &LocalSite<C>| s.law.active(),
+        safe: |s: &LocalSite<C>| !s.law.active(),
+        apply: apply_local::<C>,
+    };
+    let mut run = service.supervise(&mut site, hooks);
+    let mut s = run_on_clock(
+        name,
+        dep,
+        &ports,
+        Phase::Control,
+        duration,
+        signals,
+        &mut run,
+    )?;
+    service.finish(run, &mut s);
     site_extra(&mut s, &site.outputs, &site.law, &site.teleop, &site.estop);
+    s.extra.insert("watchdog".into(), site.watchdog_json());
     s.print();
     Ok(())
 }
@@ -132,14 +178,33 @@ fn run_remote<C: RobotController>(
     law: &str,
     duration: Option<f64>,
     signals: &Signals,
+    svc: Svc,
 ) -> Result<(), String> {
     let name = "tandemd-remote";
+    let mut service = svc.start(name, signals)?;
     let ports = Ports::open(&dep.name, name).map_err(|e| e.to_string())?;
     let mut site = RemoteSite::open(dep, &ports, controller)?;
     let rt_report = rt::setup(&dep.rt).map_err(|e| e.to_string())?;
     tracing::info!(law, ?rt_report, "robot site running");
-    let mut s = run_on_wall_clock(name, dep, duration, signals, &mut site);
+    // ready once the law runs (plant state fresh); safe while it does not
+    let hooks = Hooks {
+        ready: |s: &RemoteSite<C>| s.law.active(),
+        safe: |s: &RemoteSite<C>| !s.law.active(),
+        apply: apply_remote::<C>,
+    };
+    let mut run = service.supervise(&mut site, hooks);
+    let mut s = run_on_clock(
+        name,
+        dep,
+        &ports,
+        Phase::Control,
+        duration,
+        signals,
+        &mut run,
+    )?;
+    service.finish(run, &mut s);
     site_extra(&mut s, &site.outputs, &site.law, &site.teleop, &site.estop);
+    s.extra.insert("watchdog".into(), site.watchdog_json());
     s.print();
     Ok(())
 }

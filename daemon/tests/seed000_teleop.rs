@@ -33,12 +33,21 @@ fn panto_home() -> Vector2<f64> {
     best.1
 }
 
+#[derive(Default)]
 struct Outcome {
     /// max over the last 3 s of ‖k_p1 x_1lo − x_ee‖, ‖k_p2 x_2lo − x_mp‖ (m); None = diverged.
     err: Option<(f64, f64)>,
+    /// Final x_1lo, x_ee, x_2lo, x_mp (relative to the start), m.
+    x: (Vector3<f64>, Vector3<f64>, Vector2<f64>, Vector2<f64>),
+    /// Max device joint speed over the last 3 s, rad/s.
+    v_max: f64,
+    /// The operator site's last guard scales.
+    scale: [f64; 2],
 }
 
-fn run(profile: &str, seconds: f64) -> Outcome {
+/// Runs `seconds` of teleoperation; both operators let go of their handles at `release_s`
+/// (hand mass, damping and stiffness 0 from then on).
+fn run(profile: &str, seconds: f64, release_s: Option<f64>) -> Outcome {
     let gains = Gains::from_profile_name(profile).unwrap();
     let kp1 = gains.primary_gains().unwrap().k_p;
     let kp2 = gains.secondary_gains().unwrap().k_p;
@@ -49,13 +58,13 @@ fn run(profile: &str, seconds: f64) -> Outcome {
     let mut pa = PantoPlant::new(panto_home());
     let mut wmm = WmmPlant::new();
     let (x1_0, x2_0) = (ph.x(), pa.x());
-    let h1 = Hand::<3> {
+    let mut h1 = Hand::<3> {
         m: 0.3,
         d: 10.0,
         k: 100.0,
         target: x1_0 + Vector3::new(0.02, -0.01, 0.01),
     };
-    let h2 = Hand::<2> {
+    let mut h2 = Hand::<2> {
         m: 0.3,
         d: 10.0,
         k: 100.0,
@@ -67,12 +76,15 @@ fn run(profile: &str, seconds: f64) -> Outcome {
     let mut oo = OperatorOut::default();
     let mut ro = RobotOut::default();
     let n = (seconds / dt) as usize;
-    let (mut e1, mut e2) = (0.0f64, 0.0f64);
+    let (mut e1, mut e2, mut v_max) = (0.0f64, 0.0f64, 0.0f64);
     for k in 0..n {
         let t = k as f64 * dt;
+        if release_s.is_some_and(|r| t >= r) {
+            (h1.m, h1.d, h1.k) = (0.0, 0.0, 0.0);
+            (h2.m, h2.d, h2.k) = (0.0, 0.0, 0.0);
+        }
         // operator site
-        let f1 = h1.force(&ph.x(), &ph.xd(), &ph.xdd);
-        let f2 = h2.force(&pa.x(), &pa.xd(), &pa.xdd);
+        let (f1, f2) = (ph.f_h, pa.f_h);
         let mut oi = OperatorIn {
             t_s: t,
             dt_s: dt,
@@ -114,10 +126,10 @@ fn run(profile: &str, seconds: f64) -> Outcome {
             .chain(tau2.iter())
             .all(|x| x.is_finite() && x.abs() < 1e3))
         {
-            return Outcome { err: None };
+            return Outcome::default();
         }
-        ph.step(&tau1, &f1, dt);
-        pa.step(&tau2, &f2, dt);
+        ph.step(&tau1, &h1, dt);
+        pa.step(&tau2, &h2, dt);
         wmm.step(&ro, dt);
         let x1 = ph.x() - x1_0;
         let x2 = pa.x() - x2_0;
@@ -125,13 +137,21 @@ fn run(profile: &str, seconds: f64) -> Outcome {
         let ea = (kp1.component_mul(&x1) - d.x_ee).norm();
         let eb = (kp2.component_mul(&x2) - d.x_mp).norm();
         if !(ea.is_finite() && eb.is_finite()) || ea > 1.0 || eb > 1.0 {
-            return Outcome { err: None };
+            return Outcome::default();
         }
         if t > seconds - 3.0 {
             e1 = e1.max(ea);
             e2 = e2.max(eb);
+            v_max = v_max.max(ph.qd.amax()).max(pa.qd.amax());
         }
     }
+    eprintln!(
+        "{profile}: final x_1lo {:?} x_ee {:?} x_2lo {:?} x_mp {:?}",
+        (ph.x() - x1_0).as_slice(),
+        rob.diag.x_ee.as_slice(),
+        (pa.x() - x2_0).as_slice(),
+        rob.diag.x_mp.as_slice()
+    );
     eprintln!(
         "{profile}: max |k_p1 x_1lo - x_ee| = {:.2} mm, max |k_p2 x_2lo - x_mp| = {:.2} mm (last 3 s)",
         e1 * 1e3,
@@ -139,30 +159,51 @@ fn run(profile: &str, seconds: f64) -> Outcome {
     );
     Outcome {
         err: Some((e1, e2)),
+        x: (ph.x() - x1_0, rob.diag.x_ee, pa.x() - x2_0, rob.diag.x_mp),
+        v_max,
+        scale: op.diag.gain_scale,
     }
 }
 
-/// `stable` converges: both position errors below 5 mm in the last 3 s of 10 s (the operators'
-/// targets are 2–3 cm away, scaled ×3 at the robot: 5 mm is < 10 % of the commanded motion).
-///
-/// KNOWN FAILING (ignored): diverges within 0.15 s. Suspected cause (not yet verified): the same
-/// sampled-loop instability as the Gen3 wrist — Table II's 𝒦_1lo = [12, 12, 8] N·m·s on the
-/// Phantom's joint inertias (~1e-3 kg·m²) gives 𝒦·dt/M ≫ 2 at 1 kHz; the operator site needs
-/// the discrete gain guard the robot site has (`arm_gain_scale`).
+/// `stable` converges: both position errors below 5 mm in the last 3 s of 10 s, and the robot
+/// really follows (the operators move their handles 2.4 / 1.4 cm; the robot k_p = 3 times that).
+/// This ran only after the test's hand became implicit (see `seed000_sim::Hand`): the explicit
+/// −M_h ẍ of the last step with a 0.3 kg hand on a ≈ 75 g Phantom diverged by itself.
 #[test]
-#[ignore = "diverges: operator-site discrete gain guard not implemented yet"]
 fn stable_profile_teleop_converges_with_delay() {
-    let r = run("stable", 10.0);
+    let r = run("stable", 10.0, None);
     let (e1, e2) = r.err.expect("stable profile diverged");
     assert!(e1 < 0.005, "primary error {e1}");
     assert!(e2 < 0.005, "secondary error {e2}");
+    let (x1, xee, x2, xmp) = r.x;
+    let target1 = Vector3::new(0.02, -0.01, 0.01);
+    let target2 = Vector2::new(0.01, 0.01);
+    assert!((x1 - target1).norm() < 0.2 * target1.norm(), "x_1lo {x1}");
+    assert!((x2 - target2).norm() < 0.2 * target2.norm(), "x_2lo {x2}");
+    assert!((xee - 3.0 * x1).norm() < 0.1 * xee.norm(), "x_ee {xee}");
+    assert!((xmp - 3.0 * x2).norm() < 0.1 * xmp.norm(), "x_mp {xmp}");
+    // the guard (bare-device inertia) is active on the Phantom
+    assert!(r.scale[0] < 0.5, "guard scales {:?}", r.scale);
+}
+
+/// Both operators let go at 4 s: the bare devices (no hand inertia) stay stable under the
+/// operator-site guard — bounded, settling joint speeds, no divergence, the guard active.
+#[test]
+fn released_handles_stay_stable() {
+    let r = run("stable", 8.0, Some(4.0));
+    assert!(r.err.is_some(), "diverged after the operators let go");
+    assert!(r.v_max < 1.0, "device joint speed {} rad/s", r.v_max);
+    assert!(
+        r.scale.iter().any(|&s| s < 0.99),
+        "guard not active: {:?}",
+        r.scale
+    );
 }
 
 /// `table2` (literal ε): reported, not asserted (DESIGN.md expects it to rely on operator damping).
 #[test]
 fn table2_profile_report() {
-    let r = run("table2", 10.0);
-    match r.err {
+    match run("table2", 10.0, None).err {
         None => eprintln!("table2: diverged"),
         Some((a, b)) => eprintln!("table2: errors {a} / {b} m"),
     }

@@ -2,20 +2,21 @@
 //! driver plug-in through the C ABI of `include/tandem_driver.h`).
 
 use clap::Parser;
-use nalgebra::SVector;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use tandem_ipc::source;
 use tandem_model::{Pantograph, Phantom};
-use tandem_runtime::config::{ConfigError, DeviceConfig};
+use tandem_runtime::config::ConfigError;
+use tandem_runtime::lockstep::Phase;
 use tandem_runtime::ports::Ports;
-use tandem_runtime::process::{main_with, run_on_wall_clock};
+use tandem_runtime::process::{main_with, run_on_clock};
+use tandem_runtime::service::{Hooks, Service};
 use tandem_runtime::DeploymentConfig;
 use tandem_runtime::{alloc, rt, signals::Signals};
 use tandem_shim::plugin::PluginDriver;
 use tandem_shim::sim::haptic::{PANTOGRAPH_GUESS, PHANTOM_GUESS};
-use tandem_shim::sim::scenario::{script_for_task, SimDeviceParams};
-use tandem_shim::sim::{pantograph_info, phantom_info, HapticModel, Script, SimHaptic};
+use tandem_shim::sim::scenario::sim_device;
+use tandem_shim::sim::{pantograph_info, phantom_info};
 use tandem_shim::{Driver, Shim, ShimConfig};
 
 #[global_allocator]
@@ -43,35 +44,6 @@ struct Args {
 
 fn main() -> ExitCode {
     main_with("tandem-shim", || run(Args::parse()))
-}
-
-fn sim_device<M: HapticModel<N>, const N: usize>(
-    model: M,
-    info: tandem_shim::sim::haptic::HapticInfo,
-    guess: [f64; N],
-    dep: &DeploymentConfig,
-    dev: &DeviceConfig,
-    index: usize,
-    dir: &Path,
-) -> Result<SimHaptic<M, N>, String> {
-    let params = SimDeviceParams::from_table(&dev.params, &format!("device[{index}].params"))
-        .map_err(|e| e.to_string())?;
-    let script = match script_for_task(&dep.scenario, &dev.task, dir).map_err(|e| e.to_string())? {
-        Some((c, path)) => Script::<N>::from_config(&c, &path).map_err(|e| e.to_string())?,
-        None => {
-            let guess_q = SVector::<f64, N>::from_column_slice(&guess);
-            let home = model.fk(&guess_q).map_err(|e| e.to_string())?;
-            Script::hold(home, home)
-        }
-    };
-    SimHaptic::new(
-        model,
-        &params.operator,
-        script,
-        info,
-        SVector::<f64, N>::from_column_slice(&guess),
-    )
-    .map_err(|e| format!("device[{index}]: {e}"))
 }
 
 fn run(args: Args) -> Result<(), String> {
@@ -162,17 +134,49 @@ struct Ctx<'a> {
 fn serve<D: Driver>(driver: D, cfg: ShimConfig, ctx: &Ctx, kind: &str) -> Result<(), String> {
     let dep = ctx.dep;
     let signals = Signals::install().map_err(|e| e.to_string())?;
-    let ports = Ports::open(&dep.name, ctx.process).map_err(|e| e.to_string())?;
     let device = cfg.device.clone();
+    let (initial, name) = (dep.clone(), device.clone());
+    let load = move |p: &Path| reload_timeout(&initial, &name, p);
+    let mut service = Service::start(
+        ctx.process,
+        &ctx.args.config,
+        &signals,
+        Some(Box::new(load)),
+    )?;
+    let ports = Ports::open(&dep.name, ctx.process).map_err(|e| e.to_string())?;
     let mut shim = Shim::open(driver, cfg, &ports)?;
     let rt_report = rt::setup(&dep.rt).map_err(|e| e.to_string())?;
     tracing::info!(device = %device, kind, ?rt_report, "shim running");
 
-    let mut s = run_on_wall_clock(ctx.process, dep, ctx.args.duration, &signals, &mut shim);
-    // stopping: the device goes to its safe state before the process exits
+    // ready once the device is open and its state published (first cycle); safe while held
+    let hooks = Hooks {
+        ready: |_: &Shim<D>| true,
+        safe: |s: &Shim<D>| s.in_safe_state(),
+        apply: |s: &mut Shim<D>, timeout_ns: u64| {
+            s.input.watchdog.timeout_ns = timeout_ns;
+            Ok(format!("command timeout {} ms", timeout_ns as f64 * 1e-6))
+        },
+    };
+    let mut run = service.supervise(&mut shim, hooks);
+    let ran = run_on_clock(
+        ctx.process,
+        dep,
+        &ports,
+        Phase::Io,
+        ctx.args.duration,
+        &signals,
+        &mut run,
+    )
+    .map(|mut s| {
+        service.finish(run, &mut s);
+        s
+    });
+    // stopping (or a failed stepped run): the device goes to its safe state before the exit
     let _ = shim.driver.safe();
     shim.driver.close();
+    let mut s = ran?;
     let c = shim.counters;
+    s.extra.insert("watchdog".into(), shim.watchdog_json());
     s.extra.insert(
         "shim".into(),
         serde_json::json!({
@@ -184,4 +188,20 @@ fn serve<D: Driver>(driver: D, cfg: ShimConfig, ctx: &Ctx, kind: &str) -> Result
     );
     s.print();
     Ok(())
+}
+
+/// SIGHUP: a running shim takes `watchdog.command_timeout_ms`; its `[[device]]` entry, the
+/// deployment's name and rate need a restart.
+fn reload_timeout(initial: &DeploymentConfig, device: &str, path: &Path) -> Result<u64, String> {
+    let dep = DeploymentConfig::load(path).map_err(|e| e.to_string())?;
+    let entry = |d: &DeploymentConfig| d.devices.iter().find(|x| x.name == device).cloned();
+    if dep.name != initial.name || dep.rate_hz != initial.rate_hz {
+        return Err("name, rate_hz: cannot change at runtime (restart)".into());
+    }
+    if entry(&dep) != entry(initial) {
+        return Err(format!(
+            "device {device:?}: its [[device]] entry cannot change at runtime (restart the shim)"
+        ));
+    }
+    Ok((dep.watchdog.command_timeout_ms * 1e6) as u64)
 }

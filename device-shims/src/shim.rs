@@ -31,6 +31,92 @@ pub struct ShimCounters {
     pub cycles_in_safe: u64,
 }
 
+/// The shim's command input, apart from the ports so it can be tested alone: content check
+/// (count = DOF, `TORQUE` mode, finite, plausible), the [`CommandWatchdog`], and clamping to the
+/// device's torque limits. What it hands the driver is always finite and within the limits.
+#[derive(Debug, Clone)]
+pub struct CommandInput {
+    limits: Limits,
+    torque_max: [f64; MAX_JOINTS],
+    pub watchdog: CommandWatchdog,
+    /// The torque the driver gets while the device is not in its safe state.
+    pub torque: [f64; MAX_JOINTS],
+    pub counters: ShimCounters,
+    /// Largest |τᵢ|/τᵢ,max on the first cycle after each exit from the safe state (bumpless
+    /// re-activation keeps it small).
+    pub resume_torque_ratio_max: f64,
+}
+
+impl CommandInput {
+    /// `torque_max` is the device descriptor's; every entry of `..dof` must be finite and ≥ 0.
+    pub fn new(dof: u32, torque_max: &[f64; MAX_JOINTS], timeout_ns: u64) -> Result<Self, String> {
+        if dof as usize > MAX_JOINTS {
+            return Err(format!(
+                "descriptor dof = {dof}: at most {MAX_JOINTS} joints"
+            ));
+        }
+        for (i, t) in torque_max[..dof as usize].iter().enumerate() {
+            if !(t.is_finite() && *t >= 0.0) {
+                return Err(format!(
+                    "descriptor torque_max[{i}] = {t}: a finite limit >= 0"
+                ));
+            }
+        }
+        Ok(Self {
+            limits: Limits::physical(dof),
+            torque_max: *torque_max,
+            watchdog: CommandWatchdog::new(timeout_ns),
+            torque: [0.0; MAX_JOINTS],
+            counters: ShimCounters::default(),
+            resume_torque_ratio_max: 0.0,
+        })
+    }
+
+    /// Takes one received command.
+    pub fn accept(&mut self, c: &JointCommand, now_ns: u64, m: &mut LoopMetrics) {
+        let content_ok =
+            c.validate(&self.limits).is_ok() && c.mode == tandem_ipc::command_mode::TORQUE;
+        match self.watchdog.admit(&c.header, content_ok, now_ns) {
+            Admit::Reject => self.counters.commands_rejected += 1,
+            Admit::SafeRequested => {}
+            Admit::Apply => {
+                m.record_input_age(now_ns.saturating_sub(c.header.stamp_ns));
+                for i in 0..self.limits.dof as usize {
+                    let lim = self.torque_max[i];
+                    let t = c.torque[i].clamp(-lim, lim);
+                    if t != c.torque[i] {
+                        self.counters.torques_clamped += 1;
+                    }
+                    self.torque[i] = t;
+                }
+            }
+        }
+    }
+
+    /// Watchdog update after the cycle's commands are in; true while in the safe state.
+    pub fn update(&mut self, now_ns: u64, m: &mut LoopMetrics) -> bool {
+        let (in_safe, entered) = self.watchdog.update(now_ns);
+        if entered {
+            self.counters.safe_entries += 1;
+            m.watchdog_trips += 1;
+        }
+        if self.watchdog.just_resumed() {
+            for i in 0..self.limits.dof as usize {
+                if self.torque_max[i] > 0.0 {
+                    let r = self.torque[i].abs() / self.torque_max[i];
+                    self.resume_torque_ratio_max = self.resume_torque_ratio_max.max(r);
+                }
+            }
+        }
+        if in_safe {
+            self.counters.cycles_in_safe += 1;
+        } else {
+            self.counters.commands_applied += 1;
+        }
+        in_safe
+    }
+}
+
 /// One shim: a driver and its ports.
 pub struct Shim<D: Driver> {
     pub driver: D,
@@ -40,10 +126,7 @@ pub struct Shim<D: Driver> {
     state_pub: Pub<JointState>,
     command_sub: Sub<JointCommand>,
     state: JointState,
-    limits: Limits,
-    torque_max: [f64; MAX_JOINTS],
-    watchdog: CommandWatchdog,
-    torque: [f64; MAX_JOINTS],
+    pub input: CommandInput,
     seq: u64,
     pub counters: ShimCounters,
 }
@@ -56,6 +139,7 @@ impl<D: Driver> Shim<D> {
         let e = |e: PortError| e.to_string();
         let s = |e: tandem_ipc::NameError| e.to_string();
         let desc = driver.descriptor();
+        let input = CommandInput::new(desc.dof, &desc.torque_max, cfg.command_timeout_ns)?;
         let desc_pub = ports
             .publisher::<tandem_ipc::DeviceDescriptor>(
                 &n.device_descriptor(&cfg.device).map_err(s)?,
@@ -75,10 +159,6 @@ impl<D: Driver> Shim<D> {
                 ChannelKind::Command,
             )
             .map_err(e)?;
-        let dof = desc.dof.min(MAX_JOINTS as u32);
-        let mut limits = Limits::physical(dof);
-        limits.effort_abs_max = 1e4;
-        let timeout_ns = cfg.command_timeout_ns;
         Ok(Self {
             driver,
             cfg,
@@ -87,10 +167,7 @@ impl<D: Driver> Shim<D> {
             state_pub,
             command_sub,
             state: JointState::zeroed(),
-            limits,
-            torque_max: desc.torque_max,
-            watchdog: CommandWatchdog::new(timeout_ns),
-            torque: [0.0; MAX_JOINTS],
+            input,
             seq: 0,
             counters: ShimCounters::default(),
         })
@@ -98,38 +175,18 @@ impl<D: Driver> Shim<D> {
 
     /// True while the device is held in its safe state.
     pub fn in_safe_state(&self) -> bool {
-        self.watchdog.in_safe()
+        self.input.watchdog.in_safe()
     }
 
-    fn take_commands(&mut self, now_ns: u64, m: &mut LoopMetrics) {
-        let (watchdog, limits, torque, counters) = (
-            &mut self.watchdog,
-            &self.limits,
-            &mut self.torque,
-            &mut self.counters,
-        );
-        let max = &self.torque_max;
-        let received = drain(&self.command_sub, |c| {
-            let content_ok =
-                c.validate(limits).is_ok() && c.mode == tandem_ipc::command_mode::TORQUE;
-            match watchdog.admit(&c.header, content_ok, now_ns) {
-                Admit::Reject => counters.commands_rejected += 1,
-                Admit::SafeRequested => {}
-                Admit::Apply => {
-                    m.record_input_age(now_ns.saturating_sub(c.header.stamp_ns));
-                    for i in 0..limits.dof as usize {
-                        let lim = max[i].abs();
-                        let t = c.torque[i].clamp(-lim, lim);
-                        if t != c.torque[i] {
-                            counters.torques_clamped += 1;
-                        }
-                        torque[i] = t;
-                    }
-                }
-            }
-        });
-        m.samples_received += received;
-        m.samples_rejected = self.counters.commands_rejected;
+    /// The watchdog figures of the exit summary.
+    pub fn watchdog_json(&self) -> serde_json::Value {
+        let w = &self.input.watchdog;
+        serde_json::json!({
+            "trips": w.safe_entries, "resumes": w.resumes,
+            "detect_age_max_ns": w.detect_age_max_ns, "timeout_ns": w.timeout_ns,
+            "stale_rejected": w.stale_rejected,
+            "resume_torque_ratio_max": self.input.resume_torque_ratio_max,
+        })
     }
 }
 
@@ -145,28 +202,25 @@ impl<D: Driver> CycleTask for Shim<D> {
         if read.is_err() {
             self.state.header.flags &= !flags::VALID;
         }
-        if self.watchdog.in_safe() {
+        if self.input.watchdog.in_safe() {
             self.state.header.flags |= flags::SAFE_STATE;
         }
         publish(&self.state_pub, &self.state);
 
         // 2. commands, watchdog, safe state
-        self.take_commands(c.now_ns, m);
-        let (in_safe, entered) = self.watchdog.update(c.now_ns);
-        if entered {
-            self.counters.safe_entries += 1;
-            m.watchdog_trips += 1;
-        }
+        let input = &mut self.input;
+        let received = drain(&self.command_sub, |cmd| input.accept(cmd, c.now_ns, m));
+        m.samples_received += received;
+        m.samples_rejected = self.input.counters.commands_rejected;
+        let in_safe = self.input.update(c.now_ns, m);
         let wrote: Result<(), DriverError> = if in_safe {
             self.driver.safe()
         } else {
-            self.driver.write(&self.torque)
+            self.driver.write(&self.input.torque)
         };
-        if in_safe {
-            self.counters.cycles_in_safe += 1;
-        } else {
-            self.counters.commands_applied += 1;
-        }
+        let driver_errors = self.counters.driver_errors;
+        self.counters = self.input.counters;
+        self.counters.driver_errors = driver_errors;
         if wrote.is_err() {
             self.counters.driver_errors += 1;
         }

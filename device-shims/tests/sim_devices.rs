@@ -13,15 +13,19 @@ use tandem_shim::Driver;
 #[global_allocator]
 static GLOBAL: CountingAlloc = CountingAlloc;
 
-fn scenario() -> toml::Table {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../config/scenarios/door-opening.toml");
-    let t: toml::Table = toml::from_str(&std::fs::read_to_string(dir).unwrap()).unwrap();
-    t["scenario"].as_table().unwrap().clone()
+fn config_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../config")
+}
+
+fn deployment() -> tandem_runtime::DeploymentConfig {
+    tandem_runtime::DeploymentConfig::from_toml(
+        "name = \"scripts\"\n[scenario]\nfile = \"scenarios/door-opening.toml\"\n",
+    )
+    .unwrap()
 }
 
 fn script<const N: usize>(task: &str) -> Script<N> {
-    let (c, p) = script_for_task(&scenario(), task, std::path::Path::new("."))
+    let (c, p) = script_for_task(&deployment(), task, &config_dir())
         .unwrap()
         .unwrap();
     Script::<N>::from_config(&c, &p).unwrap()

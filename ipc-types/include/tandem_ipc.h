@@ -63,6 +63,8 @@
 
 #define tandem_PLANT 4
 
+#define tandem_RECORDER 5
+
 /**
  * Shims: `SHIM_BASE + device index`.
  */

@@ -63,6 +63,7 @@ pub mod source {
     pub const DAEMON_REMOTE: u32 = 0x02;
     pub const RELAY: u32 = 0x03;
     pub const PLANT: u32 = 0x04;
+    pub const RECORDER: u32 = 0x05;
     /// Shims: `SHIM_BASE + device index`.
     pub const SHIM_BASE: u32 = 0x10;
     pub const CLI: u32 = 0x20;

@@ -225,39 +225,50 @@ pub struct SequenceGuard {
 
 impl SequenceGuard {
     /// Accepts `h` if its sequence advances and its stamp does not go backwards nor lie more than
-    /// `future_tolerance_ns` beyond `now_ns`.
+    /// `future_tolerance_ns` beyond `now_ns`. Sequence 0 is never valid (senders count from 1).
+    ///
+    /// Clock trouble: a stamp that goes backwards or jumps beyond the tolerance is rejected, so a
+    /// sender whose clock misbehaves goes stale at its consumer (whose watchdog then applies the
+    /// safe state) until its stamps advance again or the consumer [`reset`](Self::reset)s it.
     pub fn check(
         &mut self,
         h: &Header,
         now_ns: u64,
         future_tolerance_ns: u64,
     ) -> Result<(), Reject> {
-        if self.last_seq != 0 && h.seq <= self.last_seq {
-            // A restarted sender counts from 1 again with a newer stamp: accept it as a new
-            // stream. A duplicate or replay carries an old stamp and is rejected.
-            let restarted = h.seq < self.last_seq && h.stamp_ns > self.last_stamp_ns;
-            if !restarted {
-                return Err(Reject::StaleSequence {
-                    last: self.last_seq,
-                    got: h.seq,
-                });
-            }
-            self.last_seq = 0;
+        if h.seq == 0 {
+            return Err(Reject::StaleSequence {
+                last: self.last_seq,
+                got: 0,
+            });
+        }
+        // A restarted sender counts from 1 again with a newer stamp: accept it as a new stream.
+        // A duplicate or replay carries an old stamp and is rejected. Nothing is changed
+        // before every check passed (a rejected sample must not erase the history).
+        let restarted = self.last_seq != 0 && h.seq <= self.last_seq;
+        if restarted && !(h.seq < self.last_seq && h.stamp_ns > self.last_stamp_ns) {
+            return Err(Reject::StaleSequence {
+                last: self.last_seq,
+                got: h.seq,
+            });
         }
         if h.stamp_ns < self.last_stamp_ns
             || h.stamp_ns > now_ns.saturating_add(future_tolerance_ns)
         {
             return Err(Reject::BadStamp);
         }
-        if self.last_seq != 0 {
-            self.gaps += h.seq - self.last_seq - 1;
+        if self.last_seq != 0 && !restarted {
+            self.gaps = self.gaps.saturating_add(h.seq - self.last_seq - 1);
         }
-        self.restarts += u64::from(self.last_seq == 0 && self.last_stamp_ns != 0);
+        self.restarts = self.restarts.saturating_add(u64::from(restarted));
         self.last_seq = h.seq;
         self.last_stamp_ns = h.stamp_ns;
         Ok(())
     }
-    /// Forget history (after the sender restarted; its sequence starts again at 1).
+    /// Forgets the stream's history, keeping the counters: the next valid sample starts a new
+    /// stream whatever its sequence and stamp. Consumers call it when the input went stale, so a
+    /// sender that restarted with another clock base (or whose clock was stepped back) is taken
+    /// again; their own age check keeps an old sample from counting as fresh.
     pub fn reset(&mut self) {
         *self = Self {
             gaps: self.gaps,
@@ -267,5 +278,90 @@ impl SequenceGuard {
     }
     pub fn last_seq(&self) -> u64 {
         self.last_seq
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn h(seq: u64, stamp: u64) -> Header {
+        Header::valid(seq, stamp, 0)
+    }
+
+    #[test]
+    fn clock_trouble_is_rejected_and_reset_takes_a_new_stream() {
+        let mut g = SequenceGuard::default();
+        assert!(g.check(&h(1, 1_000), 1_000, 10).is_ok());
+        // the sender's clock jumps far ahead: rejected, history unchanged
+        assert_eq!(g.check(&h(2, 1_000_000), 2_000, 10), Err(Reject::BadStamp));
+        assert!(g.check(&h(3, 3_000), 3_000, 10).is_ok());
+        assert_eq!(g.gaps, 1);
+        // the sender's clock goes backwards: rejected until it passes the last stamp
+        assert_eq!(g.check(&h(4, 2_500), 4_000, 10), Err(Reject::BadStamp));
+        assert_eq!(g.check(&h(5, 2_900), 5_000, 10), Err(Reject::BadStamp));
+        assert!(g.check(&h(6, 6_000), 6_000, 10).is_ok());
+        // a restarted sender with an older clock base is refused until the consumer resets
+        assert!(g.check(&h(1, 10), 7_000, 10).is_err());
+        g.reset();
+        assert!(g.check(&h(1, 10), 7_000, 10).is_ok());
+        // sequence 0 is never valid, not even as the first sample
+        let mut g = SequenceGuard::default();
+        assert!(g.check(&h(0, 5), 5, 0).is_err());
+        assert!(g.check(&h(0, 5), 5, 0).is_err());
+        // huge gaps saturate instead of overflowing
+        assert!(g.check(&h(1, 5), 5, 0).is_ok());
+        assert!(g.check(&h(u64::MAX, 6), 6, 0).is_ok());
+        g.reset();
+        assert!(g.check(&h(1, 7), 7, 0).is_ok());
+        assert!(g.check(&h(u64::MAX, 8), 8, 0).is_ok());
+        assert_eq!(g.gaps, u64::MAX);
+    }
+
+    proptest! {
+        /// Whatever headers arrive: no panic, accepted stamps never go backwards nor beyond the
+        /// tolerance, an accepted sequence advances unless it is a restart with a newer stamp,
+        /// and an exact repeat of the last accepted header is always rejected.
+        #[test]
+        fn accepted_headers_are_ordered(
+            hs in proptest::collection::vec((0u64..40, 0u64..2_000, any::<bool>()), 1..200),
+            tol in 0u64..300,
+        ) {
+            let mut g = SequenceGuard::default();
+            let mut now = 0u64;
+            let mut last: Option<Header> = None;
+            for (seq, dt, big) in hs {
+                now += 7;
+                let seq = if big { seq.wrapping_mul(u64::MAX / 39) } else { seq };
+                let hd = h(seq, dt.saturating_add(now).saturating_sub(1_000));
+                if g.check(&hd, now, tol).is_ok() {
+                    prop_assert!(hd.seq != 0);
+                    prop_assert!(hd.stamp_ns <= now + tol);
+                    if let Some(l) = last {
+                        prop_assert!(hd.stamp_ns >= l.stamp_ns);
+                        prop_assert!(hd.seq > l.seq || hd.stamp_ns > l.stamp_ns);
+                    }
+                    prop_assert!(g.check(&hd, now, tol).is_err(), "repeat accepted");
+                    last = Some(hd);
+                }
+            }
+        }
+
+        /// An in-order stream with gaps is accepted whole and its gaps are counted exactly.
+        #[test]
+        fn gaps_are_counted(steps in proptest::collection::vec(1u64..5, 1..100)) {
+            let mut g = SequenceGuard::default();
+            let (mut seq, mut missing) = (0u64, 0u64);
+            for (k, s) in steps.iter().enumerate() {
+                if seq != 0 {
+                    missing += s - 1;
+                }
+                seq += s;
+                let t = 1 + k as u64;
+                prop_assert!(g.check(&h(seq, t), t, 0).is_ok());
+            }
+            prop_assert_eq!(g.gaps, missing);
+        }
     }
 }

@@ -6,8 +6,10 @@ use std::process::ExitCode;
 use tandem_ipc::{source, OperatorPacket, RelaySet, RelaySetReply, RobotPacket};
 use tandem_relay::impair::{Direction, RelayConfig};
 use tandem_relay::run::Hop;
+use tandem_runtime::lockstep::Phase;
 use tandem_runtime::ports::Ports;
-use tandem_runtime::process::{main_with, run_on_wall_clock};
+use tandem_runtime::process::{main_with, run_on_clock};
+use tandem_runtime::service::{Hooks, Service};
 use tandem_runtime::status::StatusReporter;
 use tandem_runtime::{alloc, config, rt, signals::Signals};
 use tandem_runtime::{Cycle, CycleTask, DeploymentConfig, LoopControl, LoopMetrics};
@@ -99,6 +101,23 @@ impl Relay {
         Ok(msg)
     }
 
+    /// SIGHUP: takes both directions of a re-read `[relay]` (validated, from the next sample on).
+    fn reload(&mut self, cfg: RelayConfig) -> Result<String, String> {
+        self.t1
+            .link
+            .reconfigure(&cfg.t1)
+            .map_err(|e| e.with_scope(Direction::T1.scope()).to_string())?;
+        if let Err(e) = self.t2.link.reconfigure(&cfg.t2) {
+            // all or nothing: t1 goes back to the configuration it ran before (accepted then)
+            let _ = self.t1.link.reconfigure(&self.cfg.t1);
+            return Err(e.with_scope(Direction::T2.scope()).to_string());
+        }
+        let msg = format!("t1 {} ms, t2 {} ms", cfg.t1.delay_ms, cfg.t2.delay_ms);
+        self.cfg = cfg;
+        self.changes += 1;
+        Ok(msg)
+    }
+
     fn serve_control(&mut self, now_ns: u64) {
         while let Ok(Some(req)) = self.control.receive() {
             let r = *req.payload();
@@ -170,6 +189,9 @@ fn run(args: Args) -> Result<(), String> {
         cfg.resolve_paths(dir);
     }
     let signals = Signals::install().map_err(|e| e.to_string())?;
+    let initial = dep.clone();
+    let load = move |p: &std::path::Path| reload_config(&initial, p);
+    let mut service = Service::start("tandem-relay", &args.config, &signals, Some(Box::new(load)))?;
     let ports = Ports::open(&dep.name, "tandem-relay").map_err(|e| e.to_string())?;
     let mut relay = Relay {
         t1: Hop::open(&ports, &cfg, Direction::T1, dep.rate_hz)?,
@@ -194,7 +216,22 @@ fn run(args: Args) -> Result<(), String> {
         "relay running"
     );
 
-    let mut s = run_on_wall_clock("tandem-relay", &dep, args.duration, &signals, &mut relay);
+    let hooks = Hooks {
+        ready: |_: &Relay| true,
+        safe: |_: &Relay| true,
+        apply: Relay::reload,
+    };
+    let mut run = service.supervise(&mut relay, hooks);
+    let mut s = run_on_clock(
+        "tandem-relay",
+        &dep,
+        &ports,
+        Phase::Io,
+        args.duration,
+        &signals,
+        &mut run,
+    )?;
+    service.finish(run, &mut s);
     s.extra
         .insert("t1".into(), hop_json(&relay.t1, cfg.t1.delay_ms));
     s.extra
@@ -207,4 +244,21 @@ fn run(args: Args) -> Result<(), String> {
         .insert("t2_final_delay_ms".into(), relay.cfg.t2.delay_ms.into());
     s.print();
     Ok(())
+}
+
+/// Loads and validates the `[relay]` of a re-read deployment file (name and rate must not change).
+fn reload_config(
+    initial: &DeploymentConfig,
+    path: &std::path::Path,
+) -> Result<RelayConfig, String> {
+    let dep = DeploymentConfig::load(path).map_err(|e| e.to_string())?;
+    if dep.name != initial.name || dep.rate_hz != initial.rate_hz {
+        return Err("name, rate_hz: cannot change at runtime (restart)".into());
+    }
+    let mut cfg: RelayConfig = config::section(&dep.relay, "relay").map_err(|e| e.to_string())?;
+    cfg.validate().map_err(|e| e.to_string())?;
+    if let Some(dir) = path.parent() {
+        cfg.resolve_paths(dir);
+    }
+    Ok(cfg)
 }

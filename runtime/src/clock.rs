@@ -1,7 +1,8 @@
 //! Time for control code. Laws and loops never call `Instant::now()`: they get time from a
 //! [`Clock`]. [`WallClock`] reads `CLOCK_MONOTONIC` and sleeps to absolute deadlines with
 //! `clock_nanosleep(TIMER_ABSTIME)`; [`ManualClock`] is advanced by its owner (deterministic
-//! tests, stepped runs).
+//! tests); [`SteppedClock`](crate::lockstep::SteppedClock) is advanced by the deployment's
+//! lockstep coordinator (stepped runs of the whole deployment).
 
 /// A monotonic time source that can wait for an absolute deadline.
 pub trait Clock {
@@ -9,6 +10,12 @@ pub trait Clock {
     fn now_ns(&self) -> u64;
     /// Blocks until `deadline_ns` (absolute, same time base as [`Clock::now_ns`]).
     fn sleep_until(&mut self, deadline_ns: u64);
+    /// True once whoever drives the clock ended the run (a stepped clock's coordinator stopped
+    /// it, or vanished); the loop then stops at this cycle boundary without running the cycle.
+    /// Wall and manual clocks never end.
+    fn ended(&self) -> bool {
+        false
+    }
 }
 
 /// `CLOCK_MONOTONIC`, shared by every process on the host, so sender stamps are comparable.

@@ -143,6 +143,11 @@ pub struct DeploymentConfig {
     /// Ctrl-C / SIGTERM).
     #[serde(default)]
     pub duration_s: Option<f64>,
+    /// Time base of every process: `wall` (real time) or `stepped` (the whole deployment in
+    /// lockstep by simulated time, as fast as the CPU allows; driven by `tandem up`, see
+    /// [`crate::lockstep`]). Read it through [`DeploymentConfig::clock_mode`].
+    #[serde(default = "default_clock")]
+    pub clock: String,
     #[serde(default)]
     pub rt: RtConfig,
     #[serde(default)]
@@ -165,6 +170,22 @@ pub struct DeploymentConfig {
 
 fn default_rate() -> f64 {
     1000.0
+}
+
+fn default_clock() -> String {
+    "wall".into()
+}
+
+/// Allowed values of `clock`.
+pub const CLOCK_MODES: [&str; 2] = ["wall", "stepped"];
+
+/// The deployment's time base (`clock`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ClockMode {
+    /// Real time: every process paces itself on `CLOCK_MONOTONIC`.
+    Wall,
+    /// Simulated time: every process steps when the lockstep coordinator says so.
+    Stepped,
 }
 
 /// Allowed device models.
@@ -217,6 +238,7 @@ impl DeploymentConfig {
                 ));
             }
         }
+        self.clock_mode()?;
         if !(1..=99).contains(&self.rt.priority) {
             return Err(ConfigError::new(
                 "rt.priority",
@@ -298,6 +320,63 @@ impl DeploymentConfig {
     pub fn period_ns(&self) -> u64 {
         (1e9 / self.rate_hz).round() as u64
     }
+
+    /// The `[scenario]` table with `file = "…"` followed (relative to `deployment_dir`), and the
+    /// field-path prefix to name in errors (`scenario` or `PATH: scenario`). Shims read their
+    /// scripts from it, `tandemd` the device → teleop frame maps.
+    pub fn resolved_scenario(
+        &self,
+        deployment_dir: &Path,
+    ) -> Result<(toml::Table, String), ConfigError> {
+        match self.scenario.get("file") {
+            Some(toml::Value::String(f)) => {
+                let path = deployment_dir.join(f);
+                let text = std::fs::read_to_string(&path).map_err(|e| {
+                    ConfigError::new(
+                        "scenario.file",
+                        path.display().to_string(),
+                        format!("cannot read: {e}"),
+                    )
+                })?;
+                let t: toml::Table = toml::from_str(&text).map_err(|e| {
+                    ConfigError::new(
+                        format!("scenario.file {}", path.display()),
+                        "",
+                        e.message().to_string(),
+                    )
+                })?;
+                match t.get("scenario") {
+                    Some(toml::Value::Table(s)) => {
+                        Ok((s.clone(), format!("{}: scenario", path.display())))
+                    }
+                    _ => Err(ConfigError::new(
+                        "scenario.file",
+                        path.display().to_string(),
+                        "a TOML file with a [scenario] table",
+                    )),
+                }
+            }
+            Some(v) => Err(ConfigError::new(
+                "scenario.file",
+                v.to_string(),
+                "a path string",
+            )),
+            None => Ok((self.scenario.clone(), "scenario".to_string())),
+        }
+    }
+
+    /// The time base, from `clock`.
+    pub fn clock_mode(&self) -> Result<ClockMode, ConfigError> {
+        match self.clock.as_str() {
+            "wall" => Ok(ClockMode::Wall),
+            "stepped" => Ok(ClockMode::Stepped),
+            other => Err(ConfigError::new(
+                "clock",
+                format!("{other:?}"),
+                format!("one of {CLOCK_MODES:?}"),
+            )),
+        }
+    }
 }
 
 /// Turns a serde/toml error into a field-naming [`ConfigError`].
@@ -359,6 +438,18 @@ task = "secondary"
         );
         let e = DeploymentConfig::from_toml(&format!("rate_hz = -3.0\n{OK}")).unwrap_err();
         assert_eq!(e.field, "rate_hz");
+        let e = DeploymentConfig::from_toml(&format!("clock = \"sim\"\n{OK}")).unwrap_err();
+        assert_eq!(e.field, "clock");
+        assert!(
+            e.value.contains("sim") && e.allowed.contains("wall") && e.allowed.contains("stepped"),
+            "{e}"
+        );
+        let c = DeploymentConfig::from_toml(&format!("clock = \"stepped\"\n{OK}")).unwrap();
+        assert_eq!(c.clock_mode(), Ok(ClockMode::Stepped));
+        assert_eq!(
+            DeploymentConfig::from_toml(OK).unwrap().clock_mode(),
+            Ok(ClockMode::Wall)
+        );
         let e = DeploymentConfig::from_toml(&format!("bogus = 1\n{OK}")).unwrap_err();
         assert!(e.allowed.contains("bogus"), "{e}");
         let e = DeploymentConfig::from_toml(&OK.replace("name = \"t\"", "name = \"Bad Name\""))

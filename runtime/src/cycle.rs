@@ -18,6 +18,9 @@ pub struct Cycle {
     pub dt_s: f64,
     /// Deadlines skipped before this cycle.
     pub skipped: u64,
+    /// A stop was requested: publish the safe output. The loop exits after
+    /// [`SAFE_STOP_CYCLES`] such cycles.
+    pub stopping: bool,
 }
 
 /// What the step asks the loop to do next.
@@ -30,6 +33,9 @@ pub enum LoopControl {
 /// Cycles after which allocations count (warm-up lets lazily initialised state settle).
 pub const WARMUP_CYCLES: u64 = 100;
 
+/// Cycles a process runs after a stop signal, publishing its safe output, before it exits.
+pub const SAFE_STOP_CYCLES: u64 = 3;
+
 /// Result of a loop run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct LoopOutcome {
@@ -41,6 +47,8 @@ pub struct LoopOutcome {
     pub transport_allocations: u64,
     /// True if a signal stopped the loop (rather than the step or the cycle limit).
     pub signalled: bool,
+    /// Cycles run between noticing the stop signal and exiting (flagged `stopping`).
+    pub stop_cycles: u64,
 }
 
 /// A process's work, driven by [`run_loop`]: the runtime owns the loop, the task its logic.
@@ -65,7 +73,8 @@ pub trait CycleTask {
 }
 
 /// Runs `task` every period until it returns [`LoopControl::Stop`], `max_cycles` is reached, or a
-/// stop signal arrives (checked at every cycle boundary).
+/// stop signal arrives (checked at every cycle boundary; the loop then runs
+/// [`SAFE_STOP_CYCLES`] more cycles flagged [`Cycle::stopping`] and exits).
 pub fn run_loop<C: Clock, T: CycleTask>(
     clock: &mut C,
     pacer: &mut Pacer,
@@ -77,10 +86,13 @@ pub fn run_loop<C: Clock, T: CycleTask>(
     let every = task.housekeeping_every();
     let mut allocs_at_warmup = None;
     let mut signalled = false;
+    let mut stop_cycles = 0u64;
     let mut index = 0u64;
     loop {
-        if signals.stop_requested() {
+        if !signalled && signals.stop_requested() {
             signalled = true;
+        }
+        if signalled && stop_cycles >= SAFE_STOP_CYCLES {
             break;
         }
         if max_cycles.is_some_and(|m| index >= m) {
@@ -92,13 +104,19 @@ pub fn run_loop<C: Clock, T: CycleTask>(
             dt_s,
             skipped,
         } = pacer.wait(clock);
+        if clock.ended() {
+            signalled = signals.stop_requested();
+            break;
+        }
         metrics.record_period_error(now_ns.saturating_sub(deadline_ns));
         let cycle = Cycle {
             index,
             now_ns,
             dt_s,
             skipped,
+            stopping: signalled,
         };
+        stop_cycles += u64::from(signalled);
         if index == WARMUP_CYCLES {
             allocs_at_warmup = Some((
                 alloc::in_cycle_allocations(),
@@ -133,5 +151,66 @@ pub fn run_loop<C: Clock, T: CycleTask>(
         cycle_allocations,
         transport_allocations,
         signalled,
+        stop_cycles,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::clock::ManualClock;
+
+    /// Counts steps; requests a stop at step `stop_at` (as SIGTERM would).
+    struct Task {
+        signals: Signals,
+        stop_at: u64,
+        steps: u64,
+        stopping_steps: u64,
+    }
+
+    impl CycleTask for Task {
+        fn step(&mut self, c: &Cycle, _m: &mut LoopMetrics) -> LoopControl {
+            self.steps += 1;
+            self.stopping_steps += u64::from(c.stopping);
+            if c.index + 1 == self.stop_at {
+                self.signals.request_stop();
+            }
+            LoopControl::Continue
+        }
+    }
+
+    #[test]
+    fn a_stop_signal_runs_the_safe_stop_cycles_then_exits() {
+        let signals = Signals::detached();
+        let mut t = Task {
+            signals: signals.clone(),
+            stop_at: 10,
+            steps: 0,
+            stopping_steps: 0,
+        };
+        let mut clock = ManualClock::default();
+        let mut pacer = Pacer::new(1_000_000, 0);
+        let mut m = LoopMetrics::new();
+        let o = run_loop(&mut clock, &mut pacer, &mut m, &signals, None, &mut t);
+        assert!(o.signalled);
+        assert_eq!(o.stop_cycles, SAFE_STOP_CYCLES);
+        assert_eq!(t.stopping_steps, SAFE_STOP_CYCLES);
+        assert_eq!(o.cycles, 10 + SAFE_STOP_CYCLES);
+        // the cycle limit ends a run without a stop phase
+        let mut t = Task {
+            signals: Signals::detached(),
+            stop_at: 0,
+            steps: 0,
+            stopping_steps: 0,
+        };
+        let o = run_loop(
+            &mut clock,
+            &mut pacer,
+            &mut m,
+            &Signals::detached(),
+            Some(7),
+            &mut t,
+        );
+        assert_eq!((o.cycles, t.stopping_steps), (7, 0));
     }
 }

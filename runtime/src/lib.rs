@@ -10,13 +10,17 @@ pub mod alloc;
 pub mod clock;
 pub mod config;
 pub mod cycle;
+pub mod digest;
+pub mod lockstep;
 pub mod logging;
 pub mod metrics;
+pub mod notify;
 pub mod pacer;
 
 pub mod ports;
 pub mod process;
 pub mod rt;
+pub mod service;
 pub mod signals;
 pub mod status;
 pub mod summary;

@@ -11,6 +11,10 @@
 //!
 //! Safe overflow is on everywhere: a slow subscriber loses the oldest samples, never blocks the
 //! publisher.
+//!
+//! The service's maximum subscriber buffer is [`RECORDER_BUFFER`] on every kind, so a recorder
+//! ([`Ports::recorder_subscriber`]) can take every sample even when its drain slips by up to a
+//! hundred cycles; the real consumers ([`Ports::subscriber`]) keep the small buffer of the table.
 
 use iceoryx2::node::Node;
 use iceoryx2::port::publisher::Publisher;
@@ -90,6 +94,7 @@ impl Ports {
                 what: format!("node: {e:?}"),
                 service: node_name.to_string(),
             })?;
+        restrict_global_segment(&names.deployment().resource_prefix());
         let cleaned = node.try_cleanup_dead_nodes();
         if cleaned.cleanups > 0 || cleaned.failed_cleanups > 0 {
             tracing::info!(
@@ -107,20 +112,14 @@ impl Ports {
         name: &ServiceName,
         kind: ChannelKind,
     ) -> Result<PortFactory<Svc, T, ()>, PortError> {
-        let (publishers, history, buffer) = match kind {
-            ChannelKind::State => (1, 1, 4),
-            ChannelKind::Command => (1, 0, 4),
-            ChannelKind::Stream => (1, 0, 64),
-            ChannelKind::Latched => (1, 1, 1),
-            ChannelKind::Shared => (16, 0, 64),
-        };
+        let (publishers, history, _) = qos(kind);
         self.node
             .service_builder(name)
             .publish_subscribe::<T>()
             .max_publishers(publishers)
             .max_subscribers(8)
             .history_size(history)
-            .subscriber_max_buffer_size(buffer)
+            .subscriber_max_buffer_size(RECORDER_BUFFER)
             .enable_safe_overflow(true)
             .max_nodes(16)
             .open_or_create()
@@ -147,8 +146,57 @@ impl Ports {
     ) -> Result<Sub<T>, PortError> {
         self.service::<T>(name, kind)?
             .subscriber_builder()
+            .buffer_size(qos(kind).2)
             .create()
             .map_err(|e| err(e, name))
+    }
+
+    /// A subscriber on `name` with the largest buffer ([`RECORDER_BUFFER`]), for a recorder
+    /// that must not lose samples while it drains once per cycle.
+    pub fn recorder_subscriber<T: Debug + Copy + ZeroCopySend + 'static>(
+        &self,
+        name: &ServiceName,
+        kind: ChannelKind,
+    ) -> Result<Sub<T>, PortError> {
+        self.service::<T>(name, kind)?
+            .subscriber_builder()
+            .buffer_size(RECORDER_BUFFER)
+            .create()
+            .map_err(|e| err(e, name))
+    }
+}
+
+/// Subscriber buffer of a recorder, and the service maximum of every channel: 128 samples,
+/// 128 ms at 1 kHz (the publishers' shared-memory pools grow with it, so keep it modest).
+pub const RECORDER_BUFFER: usize = 128;
+
+/// (publishers, history, subscriber buffer) of a channel kind (the module table).
+const fn qos(kind: ChannelKind) -> (usize, usize, usize) {
+    match kind {
+        ChannelKind::State => (1, 1, 4),
+        ChannelKind::Command => (1, 0, 4),
+        ChannelKind::Stream => (1, 0, 64),
+        ChannelKind::Latched => (1, 1, 1),
+        ChannelKind::Shared => (16, 0, 64),
+    }
+}
+
+/// Makes the deployment's global management segment (`/dev/shm/<prefix>…global_mgmt`)
+/// owner-only. iceoryx2 0.10 creates it read-write for everyone; every other resource it creates
+/// is owner-only already. tandem's processes of one deployment run as one user, so nothing of
+/// theirs needs the wider access; another user can then neither read nor write any of the
+/// deployment's shared memory (see `tests/tests/security.rs`).
+fn restrict_global_segment(prefix: &str) {
+    use std::os::unix::fs::PermissionsExt;
+    let Ok(rd) = std::fs::read_dir("/dev/shm") else {
+        return;
+    };
+    for e in rd.flatten() {
+        let n = e.file_name();
+        let n = n.to_string_lossy();
+        if n.starts_with(prefix) && n.ends_with(".global_mgmt") {
+            let _ = std::fs::set_permissions(e.path(), std::fs::Permissions::from_mode(0o600));
+        }
     }
 }
 
@@ -181,9 +229,10 @@ impl Ports {
 
 /// Publishes a copy of `value` (loan, write, send). iceoryx2 0.10 makes one small heap
 /// allocation per loan; it is counted as a transport allocation (see [`crate::alloc::transport`]).
-/// Returns false on failure.
+/// The sample goes into the process's [`crate::digest`]. Returns false on failure.
 #[inline]
 pub fn publish<T: Debug + Copy + ZeroCopySend + 'static>(p: &Pub<T>, value: &T) -> bool {
+    crate::digest::record(value);
     crate::alloc::transport(|| match p.loan_uninit() {
         Ok(s) => s.write_payload(*value).send().is_ok(),
         Err(_) => false,

@@ -26,7 +26,7 @@ pub struct RtError(pub String);
 
 impl core::fmt::Display for RtError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        write!(f, "rt = \"enforce\": {}", self.0)
+        write!(f, "rt.mode = \"enforce\": {}", self.0)
     }
 }
 impl std::error::Error for RtError {}
@@ -119,7 +119,6 @@ pub fn setup(cfg: &RtConfig) -> Result<RtReport, RtError> {
             Ok(()) => Ok(true),
             Err(e) if cfg.mode == RtMode::Enforce => Err(RtError(e)),
             Err(e) => {
-                tracing::warn!("rt best-effort: {e}; running without it");
                 report.warnings.push(e);
                 Ok(false)
             }
@@ -133,6 +132,13 @@ pub fn setup(cfg: &RtConfig) -> Result<RtReport, RtError> {
     }
     if step(set_fifo(cfg.priority), &mut report)? {
         report.fifo_priority = Some(cfg.priority);
+    }
+    if !report.warnings.is_empty() {
+        // best-effort: one warning for the whole set-up
+        tracing::warn!(
+            "rt = \"best-effort\": running without {}",
+            report.warnings.join("; ")
+        );
     }
     Ok(report)
 }

@@ -4,6 +4,11 @@
 //! No fresh valid command for `timeout_ns` ⇒ safe state (counted as an entry). The device leaves
 //! the safe state only after [`RESUME_AFTER`] consecutive fresh, valid commands not flagged
 //! `SAFE_STATE`, so a stale or one-off sample never re-arms it.
+//!
+//! A command is fresh when its sender stamp is at most `timeout_ns` old at arrival (a command a
+//! stalled controller computed before it stalled is refused) and not in the future beyond
+//! [`STAMP_FUTURE_TOLERANCE_NS`]. On entering the safe state the sequence history is forgotten,
+//! so a restarted controller is taken again whatever its sequence numbers.
 
 use tandem_ipc::validate::SequenceGuard;
 use tandem_ipc::{flags, Header};
@@ -35,6 +40,13 @@ pub struct CommandWatchdog {
     pub timeout_ns: u64,
     /// Entries into the safe state.
     pub safe_entries: u64,
+    /// Exits from the safe state (the first activation included).
+    pub resumes: u64,
+    /// Largest age of the last good command when the watchdog tripped, ns (detection latency).
+    pub detect_age_max_ns: u64,
+    /// Commands refused because their stamp was older than the timeout at arrival.
+    pub stale_rejected: u64,
+    resumed: bool,
 }
 
 impl CommandWatchdog {
@@ -46,11 +58,20 @@ impl CommandWatchdog {
             in_safe: true,
             timeout_ns,
             safe_entries: 0,
+            resumes: 0,
+            detect_age_max_ns: 0,
+            stale_rejected: 0,
+            resumed: false,
         }
     }
 
     /// Judges one command whose content check gave `content_ok`.
     pub fn admit(&mut self, h: &Header, content_ok: bool, now_ns: u64) -> Admit {
+        if now_ns.saturating_sub(h.stamp_ns) > self.timeout_ns {
+            self.stale_rejected += 1;
+            self.streak = 0;
+            return Admit::Reject;
+        }
         if !content_ok
             || self
                 .guard
@@ -77,17 +98,29 @@ impl CommandWatchdog {
             .last_good_ns
             .is_some_and(|t| now_ns.saturating_sub(t) <= self.timeout_ns);
         let mut entered = false;
+        self.resumed = false;
         if self.in_safe {
             if fresh && self.streak >= RESUME_AFTER {
                 self.in_safe = false;
+                self.resumed = true;
+                self.resumes += 1;
             }
         } else if !fresh {
+            if let Some(t) = self.last_good_ns {
+                self.detect_age_max_ns = self.detect_age_max_ns.max(now_ns.saturating_sub(t));
+            }
             self.in_safe = true;
             self.streak = 0;
             self.safe_entries += 1;
+            self.guard.reset();
             entered = true;
         }
         (self.in_safe, entered)
+    }
+
+    /// True if the last [`update`](Self::update) left the safe state.
+    pub fn just_resumed(&self) -> bool {
+        self.resumed
     }
 
     pub fn in_safe(&self) -> bool {
@@ -135,5 +168,31 @@ mod tests {
         assert_eq!(w.admit(&h, true, 5 * MS), Admit::SafeRequested);
         // no fresh good command since 3 ms: trips at 9 ms
         assert!(w.update(9 * MS).0);
+    }
+
+    #[test]
+    fn stale_commands_are_refused_and_a_restarted_controller_is_taken_after_a_trip() {
+        let mut w = CommandWatchdog::new(5 * MS);
+        for k in 10..=12 {
+            assert_eq!(w.admit(&cmd(k, k * MS), true, k * MS), Admit::Apply);
+        }
+        assert!(!w.update(12 * MS).0);
+        assert!(w.just_resumed());
+        assert!(!w.update(13 * MS).0);
+        assert!(!w.just_resumed());
+        // computed before a 10 ms stall: stale at arrival
+        assert_eq!(w.admit(&cmd(13, 13 * MS), true, 23 * MS), Admit::Reject);
+        assert_eq!(w.stale_rejected, 1);
+        assert_eq!(w.update(23 * MS), (true, true));
+        assert_eq!(w.detect_age_max_ns, 11 * MS);
+        // the restarted controller counts from 1 again
+        for k in 1..=3 {
+            assert_eq!(
+                w.admit(&cmd(k, (23 + k) * MS), true, (23 + k) * MS),
+                Admit::Apply
+            );
+        }
+        assert!(!w.update(26 * MS).0);
+        assert_eq!((w.resumes, w.safe_entries), (2, 1));
     }
 }

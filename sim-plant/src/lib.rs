@@ -6,10 +6,12 @@
 //! * [`sim`]: the rigid-body simulation and its integration scheme.
 //! * [`env`]: door, grasp impedance (eq. (7)), obstacle/collision (SAT), F/T sensor.
 //! * [`process`]: the cycle (commands, watchdog, safe state, publication).
+//! * [`reload`]: what SIGHUP changes in a running plant.
 
 pub mod config;
 pub mod env;
 pub mod process;
+pub mod reload;
 pub mod sim;
 
 pub use config::{PlantConfig, WheelMode};

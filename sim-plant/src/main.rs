@@ -4,9 +4,12 @@ use clap::Parser;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use tandem_plant::process::summary_json;
+use tandem_plant::reload::{self, Reloader};
 use tandem_plant::{Plant, PlantConfig, PlantProcess};
+use tandem_runtime::lockstep::Phase;
 use tandem_runtime::ports::Ports;
-use tandem_runtime::process::{main_with, run_on_wall_clock};
+use tandem_runtime::process::{main_with, run_on_clock};
+use tandem_runtime::service::{Hooks, Service};
 use tandem_runtime::DeploymentConfig;
 use tandem_runtime::{alloc, rt, signals::Signals};
 
@@ -35,13 +38,32 @@ fn run(args: Args) -> Result<(), String> {
     let dep = DeploymentConfig::load(&args.config).map_err(|e| e.to_string())?;
     let cfg = PlantConfig::from_table(&dep.plant).map_err(|e| e.to_string())?;
     let signals = Signals::install().map_err(|e| e.to_string())?;
+    let reloader = Reloader::new(dep.clone(), cfg.clone());
+    let load = move |p: &std::path::Path| reloader.load(p);
+    let mut service = Service::start("tandem-plant", &args.config, &signals, Some(Box::new(load)))?;
     let ports = Ports::open(&dep.name, "tandem-plant").map_err(|e| e.to_string())?;
     let timeout_ns = (dep.watchdog.command_timeout_ms * 1e6) as u64;
     let mut proc = PlantProcess::open(Plant::new(cfg), &ports, dep.rate_hz, timeout_ns)?;
     let rt_report = rt::setup(&dep.rt).map_err(|e| e.to_string())?;
     tracing::info!(mode = ?proc.plant.cfg.wheel_mode, substeps = proc.plant.cfg.substeps, ?rt_report, "plant running");
 
-    let mut s = run_on_wall_clock("tandem-plant", &dep, args.duration, &signals, &mut proc);
+    // ready once it has published (after its first cycle); safe while its watchdog holds
+    let hooks = Hooks {
+        ready: |_: &PlantProcess| true,
+        safe: |p: &PlantProcess| p.gate.watchdog.in_safe(),
+        apply: reload::apply,
+    };
+    let mut run = service.supervise(&mut proc, hooks);
+    let mut s = run_on_clock(
+        "tandem-plant",
+        &dep,
+        &ports,
+        Phase::Io,
+        args.duration,
+        &signals,
+        &mut run,
+    )?;
+    service.finish(run, &mut s);
     s.extra.insert("plant".into(), summary_json(&proc));
     s.print();
     Ok(())

@@ -46,6 +46,12 @@ pub struct CommandGate {
     pub watchdog: CommandWatchdog,
     pub input: PlantInput,
     pub counters: PlantCounters,
+    /// Largest |τᵢ − τᵢ,safe|/τᵢ,max of the arm (and |vᵢ|/v_max of the wheels) on the first cycle
+    /// after each exit from the safe state, τ_safe the gravity-compensated hold the plant applied
+    /// last (bumpless re-activation keeps it small).
+    pub resume_ratio_max: f64,
+    /// The safe-state input applied in the last safe cycle (what a resume is measured against).
+    pub last_safe: PlantInput,
 }
 
 impl CommandGate {
@@ -65,6 +71,8 @@ impl CommandGate {
             watchdog: CommandWatchdog::new(timeout_ns),
             input: PlantInput::default(),
             counters: PlantCounters::default(),
+            resume_ratio_max: 0.0,
+            last_safe: PlantInput::default(),
         }
     }
 
@@ -114,6 +122,24 @@ impl CommandGate {
         if entered {
             self.counters.safe_entries += 1;
             m.watchdog_trips += 1;
+        }
+        if self.watchdog.just_resumed() {
+            let mut r = 0.0f64;
+            for ((t, s), l) in self
+                .input
+                .arm_torque
+                .iter()
+                .zip(self.last_safe.arm_torque)
+                .zip(GEN3_EFFORT_LIMITS)
+            {
+                r = r.max((t - s).abs() / l);
+            }
+            if self.mode == WheelMode::Velocity && self.wheel_speed_max > 0.0 {
+                for v in self.input.wheel_speed {
+                    r = r.max(v.abs() / self.wheel_speed_max);
+                }
+            }
+            self.resume_ratio_max = self.resume_ratio_max.max(r);
         }
         if in_safe {
             self.counters.cycles_in_safe += 1;
@@ -258,7 +284,8 @@ impl CycleTask for PlantProcess {
         m.samples_rejected = self.gate.counters.commands_rejected;
         let in_safe = self.gate.update(c.now_ns, m);
         let input = if in_safe {
-            safe_input(&self.plant)
+            self.gate.last_safe = safe_input(&self.plant);
+            self.gate.last_safe
         } else {
             self.gate.input
         };
@@ -333,6 +360,13 @@ pub fn summary_json(p: &PlantProcess) -> serde_json::Value {
         "safe_entries": c.safe_entries,
         "cycles_in_safe": c.cycles_in_safe,
         "publish_failures": c.publish_failures,
+        "watchdog": {
+            "trips": p.gate.watchdog.safe_entries, "resumes": p.gate.watchdog.resumes,
+            "detect_age_max_ns": p.gate.watchdog.detect_age_max_ns,
+            "timeout_ns": p.gate.watchdog.timeout_ns,
+            "stale_rejected": p.gate.watchdog.stale_rejected,
+            "resume_torque_ratio_max": p.gate.resume_ratio_max,
+        },
         "max_f_ee_n": pl.max_force_n,
         "limit_hits": pl.limit_hits,
         "model_errors": pl.model_errors,

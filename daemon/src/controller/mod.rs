@@ -8,6 +8,7 @@
 pub mod joint_pd;
 pub mod seed000;
 
+use crate::gains::Gains;
 use tandem_ipc::{OperatorPacket, RobotPacket, MAX_JOINTS};
 
 /// A local device's measurement for one cycle.
@@ -101,16 +102,35 @@ impl Default for RobotOut {
     }
 }
 
+/// Why a controller refuses [`OperatorController::reload`] by default.
+pub const NO_RELOAD: &str = "this law takes no gains profile, so it has nothing to reload";
+
 /// The operator site's control scheme.
 pub trait OperatorController {
     /// Called when inputs become valid (bumpless start from the current measurement).
     fn activate(&mut self, input: &OperatorIn);
     /// One cycle. No allocation, no I/O, no logging.
     fn step(&mut self, input: &OperatorIn, out: &mut OperatorOut);
+    /// Takes new gains between two cycles (SIGHUP) without a torque jump: filter, integrator and
+    /// estimator states are kept, the next cycle computes from the current state with the new
+    /// gains. Everything is validated before anything changes; `Err` keeps the old gains.
+    fn reload(&mut self, _gains: &Gains) -> Result<(), String> {
+        Err(NO_RELOAD.into())
+    }
 }
 
 /// The robot site's control scheme.
 pub trait RobotController {
     fn activate(&mut self, input: &RobotIn);
     fn step(&mut self, input: &RobotIn, out: &mut RobotOut);
+    /// As [`OperatorController::reload`].
+    fn reload(&mut self, _gains: &Gains) -> Result<(), String> {
+        Err(NO_RELOAD.into())
+    }
+    /// Whether the site ramps this law's commands in after an activation (`site::RAMP_S`).
+    /// A law whose activation is bumpless by itself says no: scaling an arm's torques from 0
+    /// also removes their gravity compensation, and the arm sags at every re-activation.
+    fn ramp_in(&self) -> bool {
+        true
+    }
 }

@@ -13,8 +13,17 @@
 //! # Decisions where the paper is unclear or the system differs
 //! - **Task coordinates are relative to each site's pose at activation.** The Phantom, the
 //!   pantograph, the EE and the MP have unrelated origins; (38)–(49) couple k_p x_lo with x_re, so
-//!   each site subtracts its own activation pose (like the paper's figures subtract x_ee0). A
-//!   re-activation re-indexes (a clutch).
+//!   each site subtracts its own pose at its *first* activation (like the paper's figures
+//!   subtract x_ee0). A later re-activation (after a stale input, an e-stop) keeps that origin:
+//!   the other site cannot re-index at the same instant, so re-indexing one site alone would
+//!   leave a permanent offset between k_p x_lo and x_re (seen: a 3 ms plant hiccup mid-sidestep
+//!   shifted the MP by 0.1 m). The filters and the adaptive law restart from the measurement.
+//!   In teleop the robot site indexes its origin once more, against the first fresh operator
+//!   packet (x_re = k_p x̃_lo at that instant): a robot site restarted mid-task re-couples
+//!   without a jump (at a normal start x̃_lo ≈ 0 and nothing changes).
+//! - **Device → teleop frames.** Each device's FK frame is rotated into its task's teleop frame
+//!   ([`TaskFrames`], from the scenario's `frame_rotation`) before any law sees it: x, J, J̇ and
+//!   the handle force alike, so the torques computed with R·J need no back-rotation.
 //! - **Weighting W = I** for every pseudoinverse (the paper leaves W_γ open).
 //! - **Wire format carries x̃, x̃̇, f̃ only** (`TaskSignal`), not x̃̈ and f̃̇ of the other site.
 //!   The reference accelerations therefore use zero for the *remote* x̃̈ and f̃̇ (their own-site
@@ -44,9 +53,12 @@
 //! - **Discrete-time cap on 𝒦_re of the arm joints** ([`discrete_gain_cap`]): the model has no
 //!   actuator armature, and Table I's 𝒦 on the light wrist joints makes the sampled 1 kHz loop
 //!   unstable; each arm joint's 𝒦_i is capped at 0.5·M_ii(q_re0)/dt.
-//!   Near the shoulder alignment the coupled modes need more: [`arm_gain_scale`] scales the
-//!   arm's 𝒦ρ uniformly each cycle so that dt·λ_max(𝒦^½M_a⁻¹𝒦^½) ≤ 1 (the update (18) keeps
-//!   the unscaled ρ).
+//!   Near the shoulder alignment the coupled modes need more: [`discrete_gain_scales`] scales
+//!   each arm joint's 𝒦ρ each cycle so that the sampled coupled loop stays stable (the update
+//!   (18) keeps the unscaled ρ).
+//! - **Discrete-time guard on the operator site** ([`discrete_gain_scales`]): the same scaling
+//!   as the arm's on each device's 𝒦_lo ρ, with the bare device's inertia, so a released
+//!   handle stays stable.
 //! - In tracking mode Υ1 f̃_ee is not used (Table I has no Υ; no contact), so ρ_re = v_reʳ − v_re.
 
 use nalgebra::{SMatrix, SVector, Vector2, Vector3, Vector4};
@@ -57,6 +69,7 @@ use tandem_model::{
 };
 
 use super::*;
+use crate::config::TaskFrames;
 use crate::gains::{Gains, LocalAdaptiveGains};
 use crate::laws::adaptive::{
     eq13_local_rho, eq15_remote_rho, local_reference_joint_motion, remote_reference_joint_motion,
@@ -122,29 +135,37 @@ pub fn wmm_nominal(
     p
 }
 
-/// Cap of the coupled discrete loop gain dt·λ_max(𝒦^½ M_a⁻¹ 𝒦^½) of the arm (stability < 2).
+/// Bound on the sampled loop gain of a joint velocity loop (stability needs < 2).
 pub const DISCRETE_MODE_KAPPA: f64 = 1.0;
 
-/// The per-joint cap of [`discrete_gain_cap`] is not enough near the Gen3's shoulder alignment
-/// (q2 → 0, joints 1 and 3 coaxial): the mode q1 − q3 has almost no inertia and the sampled loop
-/// τ = 𝒦(v_r − v_k) diverges at the sampling rate (seen in the Scenario-1 test at t ≈ 8.6 s).
-/// This returns the uniform scale s ≤ 1 of the arm's 𝒦ρ such that
-/// dt·λ_max(𝒦^½ M_a⁻¹ 𝒦^½)·s ≤ [`DISCRETE_MODE_KAPPA`], M_a the arm block of M_re (nominal model).
-/// A non-invertible M_a gives s = 1 (nothing better to do).
-pub fn arm_gain_scale(m_arm: &SMatrix<f64, 7, 7>, k_arm: &SVector<f64, 7>, dt_s: f64) -> f64 {
-    let Some(chol) = m_arm.cholesky() else {
-        return 1.0;
+/// Discrete-time guard of a joint velocity loop τ = 𝒦ρ (no actuator armature in the models):
+/// per-joint scales s_j ≤ 1 of 𝒦_j ρ_j such that the sampled loop q̇ₖ₊₁ − q̇ʳ = (I − dt M⁻¹𝒦S)
+/// (q̇ₖ − q̇ʳ) is stable. M⁻¹𝒦S is similar to the SPD (𝒦S)^½M⁻¹(𝒦S)^½, so its eigenvalues are
+/// real, positive and at most its 1-norm max_j s_j 𝒦_j Σ_i |M⁻¹_ij|; s_j caps each column at
+/// [`DISCRETE_MODE_KAPPA`]/dt. Only the joints whose torque drives a light mode are scaled:
+/// e.g. near the Gen3's shoulder alignment (q2 → 0) joints 1 and 3 (their difference mode has
+/// almost no inertia; a uniform scale of the whole arm there cut every joint to 4 %), or every
+/// joint of a bare haptic device (dt·𝒦/M ≈ 6–12 at 1 kHz with Table II's 𝒦_lo, stable only
+/// while a hand adds inertia, so a released handle would oscillate). A non-invertible M gives
+/// s = 1 (nothing better to do).
+pub fn discrete_gain_scales<const N: usize>(
+    m: &SMatrix<f64, N, N>,
+    k: &SVector<f64, N>,
+    dt_s: f64,
+) -> SVector<f64, N> {
+    let Some(chol) = m.cholesky() else {
+        return SVector::repeat(1.0);
     };
     let minv = chol.inverse();
-    let ks = k_arm.map(|k| k.max(0.0).sqrt());
-    let a = SMatrix::<f64, 7, 7>::from_fn(|i, j| ks[i] * minv[(i, j)] * ks[j]);
-    let lmax = a.symmetric_eigenvalues().max();
-    let g = dt_s * lmax;
-    if g.is_finite() && g > DISCRETE_MODE_KAPPA {
-        DISCRETE_MODE_KAPPA / g
-    } else {
-        1.0
-    }
+    SVector::<f64, N>::from_fn(|j, _| {
+        let col: f64 = minv.column(j).iter().map(|v| v.abs()).sum();
+        let g = dt_s * k[j].max(0.0) * col;
+        if g.is_finite() && g > DISCRETE_MODE_KAPPA {
+            DISCRETE_MODE_KAPPA / g
+        } else {
+            1.0
+        }
+    })
 }
 
 /// Robot-site operating mode.
@@ -246,6 +267,9 @@ fn all_finite<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> bool {
 #[derive(Debug, Clone, Copy)]
 struct LocalJoint<const N: usize, const P: usize> {
     law: AdaptiveLaw<N, P, N>,
+    k_gain: SVector<f64, N>,
+    /// Last cycle's discrete-time guard scale (1 = none).
+    scale: f64,
     upsilon: SVector<f64, N>,
     last_pinv: (SMatrix<f64, N, N>, SMatrix<f64, N, N>),
     out: AdaptiveOutput<N, P>,
@@ -254,6 +278,8 @@ struct LocalJoint<const N: usize, const P: usize> {
 impl<const N: usize, const P: usize> LocalJoint<N, P> {
     fn new(cfg: AdaptiveConfig<N, P>, upsilon: SVector<f64, N>) -> Result<Self, String> {
         Ok(Self {
+            k_gain: cfg.k_gain,
+            scale: 1.0,
             law: AdaptiveLaw::new(cfg).map_err(|e| e.to_string())?,
             upsilon,
             last_pinv: (SMatrix::zeros(), SMatrix::zeros()),
@@ -312,6 +338,9 @@ pub struct OperatorDiag {
     pub x2: Vector2<f64>,
     /// Using a held robot packet this cycle.
     pub holding: bool,
+    /// Smallest discrete-time guard scale of each device's 𝒦ρ (1 = none), see
+    /// [`discrete_gain_scales`].
+    pub gain_scale: [f64; 2],
 }
 
 /// The seed-000 operator-site controller (Phantom = device 0, Quanser pantograph = device 1).
@@ -327,6 +356,9 @@ pub struct Seed000Operator {
     ad2: LocalJoint<2, PANTOGRAPH_PARAMS>,
     off1: Vector3<f64>,
     off2: Vector2<f64>,
+    frames: TaskFrames,
+    /// The activation origin is set (first activation).
+    origin_set: bool,
     hold1: SitePacket<3>,
     hold2: SitePacket<2>,
     have_robot: bool,
@@ -374,6 +406,8 @@ impl Seed000Operator {
             ad2: LocalJoint::new(c2, g2.upsilon_s_per_kg)?,
             off1: Vector3::zeros(),
             off2: Vector2::zeros(),
+            frames: TaskFrames::default(),
+            origin_set: false,
             hold1: SitePacket::default(),
             hold2: SitePacket::default(),
             have_robot: false,
@@ -395,29 +429,39 @@ impl Seed000Operator {
         (*self.ad1.law.theta_hat(), *self.ad2.law.theta_hat())
     }
 
+    /// Uses `frames` to map each device's FK frame to its teleop frame (default: identity).
+    pub fn with_frames(mut self, frames: TaskFrames) -> Self {
+        self.frames = frames;
+        self
+    }
+
+    /// The Phantom in the primary teleop frame: x = R₁(p − p_activation), J = R₁ J_FK, f = R₁ f.
     fn phantom_kin(&self, d: &DeviceIn) -> DeviceKin<3> {
         let (q, qd, f) = device_state::<3>(d);
+        let r = &self.frames.primary;
         DeviceKin {
-            x: self.phantom.position(&q) - self.off1,
-            j: self.phantom.jacobian(&q),
-            jd: self.phantom.jacobian_dot(&q, &qd),
+            x: r * (self.phantom.position(&q) - self.off1),
+            j: r * self.phantom.jacobian(&q),
+            jd: r * self.phantom.jacobian_dot(&q, &qd),
             q,
             qd,
-            f,
+            f: r * f,
         }
     }
 
+    /// The pantograph in the secondary teleop frame (as [`Self::phantom_kin`] with R₂).
     fn panto_kin(&self, d: &DeviceIn) -> Option<DeviceKin<2>> {
         let (q, qd, f) = device_state::<2>(d);
         let k = self.panto.kinematics(&q).ok()?;
         let jd = self.panto.jacobian_dot_from(&k, &q, &qd).ok()?;
+        let r = &self.frames.secondary;
         Some(DeviceKin {
-            x: k.p3 - self.off2,
-            j: k.jacobian,
-            jd,
+            x: r * (k.p3 - self.off2),
+            j: r * k.jacobian,
+            jd: r * jd,
             q,
             qd,
-            f,
+            f: r * f,
         })
     }
 
@@ -446,10 +490,12 @@ impl Seed000Operator {
 }
 
 /// The part of a local robot's cycle after the teleop law: (13)/(14)/(19) → torques.
+#[allow(clippy::too_many_arguments)]
 fn local_torque<const N: usize, const P: usize>(
     ad: &mut LocalJoint<N, P>,
     dt: f64,
     k: &DeviceKin<N>,
+    m: &SMatrix<f64, N, N>,
     sigma: f64,
     out: &TeleopSiteOutput<N>,
     regressor: impl Fn(&SVector<f64, N>, &SVector<f64, N>) -> Option<SMatrix<f64, N, P>>,
@@ -479,27 +525,83 @@ fn local_torque<const N: usize, const P: usize>(
         f_star_n: None,
     };
     ad.law.step(dt, &inp, &mut ad.out);
-    ad.out.tau.map(finite_or_zero)
+    // discrete-time guard, see `discrete_gain_scales` (bare device: a released handle is stable)
+    let sc = discrete_gain_scales(
+        m,
+        &ad.k_gain,
+        NOMINAL_DT_S.max(if dt.is_finite() { dt } else { 0.0 }),
+    );
+    ad.scale = sc.min();
+    let mut tau = ad.out.tau;
+    for i in 0..N {
+        tau[i] -= (1.0 - sc[i]) * ad.k_gain[i] * inp.rho[i];
+    }
+    tau.map(finite_or_zero)
 }
 
 impl OperatorController for Seed000Operator {
+    /// New gains between cycles: (60)/(48) and (13)/(19) through their `configure`, which keeps
+    /// the filter states and θ̂ (clamped into the new bounds). Υ couples the two sites'
+    /// reference motions, so a change of it is refused (restart both sites).
+    fn reload(&mut self, gains: &Gains) -> Result<(), String> {
+        let g1 = gains.primary_gains().map_err(|e| e.to_string())?;
+        let g2 = gains.secondary_gains().map_err(|e| e.to_string())?;
+        if g1.upsilon_s_per_kg != self.g1.upsilon_s_per_kg
+            || g2.upsilon_s_per_kg != self.g2.upsilon_s_per_kg
+        {
+            return Err("profile.*.upsilon_s_per_kg: cannot change at runtime (restart)".into());
+        }
+        let (Some(l1), Some(l2)) = (&gains.local1, &gains.local2) else {
+            return Err("profile.local1, profile.local2: required by the operator site".into());
+        };
+        let c1 = local_adaptive_config::<3, PHANTOM_PARAMS>(
+            l1,
+            "profile.local1",
+            &self.phantom.parameters(),
+        )?;
+        let c2 = local_adaptive_config::<2, PANTOGRAPH_PARAMS>(
+            l2,
+            "profile.local2",
+            &self.panto.parameters(),
+        )?;
+        g1.validate().map_err(|e| format!("profile.primary: {e}"))?;
+        g2.validate()
+            .map_err(|e| format!("profile.secondary: {e}"))?;
+        // all valid: nothing below can fail
+        let e = |e: crate::laws::LawError| e.to_string();
+        self.law1.configure(&g1).map_err(e)?;
+        self.law2.configure(&g2).map_err(e)?;
+        self.ad1.law.configure(&c1).map_err(e)?;
+        self.ad2.law.configure(&c2).map_err(e)?;
+        // the discrete-time guard scales the law's 𝒦ρ: it must see the same 𝒦
+        self.ad1.k_gain = c1.k_gain;
+        self.ad2.k_gain = c2.k_gain;
+        self.g1 = g1;
+        self.g2 = g2;
+        Ok(())
+    }
+
     fn activate(&mut self, input: &OperatorIn) {
         let (q1, _, f1) = device_state::<3>(&input.devices[0]);
-        self.off1 = self.phantom.position(&q1);
         let (q2, _, f2) = device_state::<2>(&input.devices[1]);
-        self.off2 = self
-            .panto
-            .position(&q2)
-            .unwrap_or_else(|_| Vector2::zeros());
+        if !self.origin_set {
+            self.off1 = self.phantom.position(&q1);
+            self.off2 = self
+                .panto
+                .position(&q2)
+                .unwrap_or_else(|_| Vector2::zeros());
+            self.origin_set = true;
+        }
         let m1 = PointMeasurement {
-            x_m: Vector3::zeros(),
+            x_m: self.frames.primary * (self.phantom.position(&q1) - self.off1),
             xdot_m_s: Vector3::zeros(),
-            f_n: f1,
+            f_n: self.frames.primary * f1,
         };
         let m2 = PointMeasurement {
-            x_m: Vector2::zeros(),
+            x_m: self.frames.secondary
+                * (self.panto.position(&q2).unwrap_or(self.off2) - self.off2),
             xdot_m_s: Vector2::zeros(),
-            f_n: f2,
+            f_n: self.frames.secondary * f2,
         };
         self.law1.activate(&TeleopSiteInput {
             own: m1,
@@ -541,7 +643,8 @@ impl OperatorController for Seed000Operator {
         );
         let sigma1 = crate::laws::singularity::min_singular_value_3xn(&k1.j);
         let phantom = self.phantom;
-        let tau1 = local_torque(&mut self.ad1, dt, &k1, sigma1, &self.out1, |v, a| {
+        let m1 = self.phantom.mass_matrix(&k1.q);
+        let tau1 = local_torque(&mut self.ad1, dt, &k1, &m1, sigma1, &self.out1, |v, a| {
             Some(phantom.regressor(&k1.q, &k1.qd, v, a))
         });
         if input.devices[0].dof == 3 {
@@ -567,7 +670,10 @@ impl OperatorController for Seed000Operator {
             );
             let sigma2 = tandem_model::manip::min_singular_value2(&k2.j);
             let panto = self.panto;
-            let tau2 = local_torque(&mut self.ad2, dt, &k2, sigma2, &self.out2, |v, a| {
+            let m2 = panto
+                .mass_matrix(&k2.q)
+                .unwrap_or_else(|_| SMatrix::<f64, 2, 2>::identity());
+            let tau2 = local_torque(&mut self.ad2, dt, &k2, &m2, sigma2, &self.out2, |v, a| {
                 panto.regressor(&k2.q, &k2.qd, v, a).ok()
             });
             if input.devices[1].dof == 2 {
@@ -578,6 +684,7 @@ impl OperatorController for Seed000Operator {
         }
         self.diag.x1 = k1.x;
         self.diag.x2 = x2;
+        self.diag.gain_scale = [self.ad1.scale, self.ad2.scale];
 
         self.seq += 1;
         out.packet.header = Header::valid(self.seq, 0, 0);
@@ -605,8 +712,12 @@ pub struct RobotDiag {
     pub tau_wheels: Vector4<f64>,
     /// Holding (operator link lost).
     pub holding: bool,
-    /// Uniform scale applied to the arm's 𝒦ρ this cycle (1 = none), see [`arm_gain_scale`].
+    /// Smallest per-joint scale of the arm's 𝒦ρ this cycle (1 = none), see
+    /// [`discrete_gain_scales`].
     pub arm_gain_scale: f64,
+    /// The arm torques' split: feedback 𝒦ρ (scaled) and model Y θ̂, N·m.
+    pub arm_tau_feedback: SVector<f64, 7>,
+    pub arm_tau_model: SVector<f64, 7>,
 }
 
 /// Teleop-mode robot-site laws.
@@ -641,6 +752,10 @@ pub struct Seed000Robot {
     hold_ee: Vector3<f64>,
     hold_mp: Vector2<f64>,
     was_fresh: bool,
+    /// The activation origin and t0 are set (first activation).
+    origin_set: bool,
+    /// The teleop origin was indexed against the first fresh operator packet.
+    indexed: bool,
     t0: f64,
     seq: u64,
     /// Last cycle's diagnostics.
@@ -726,6 +841,8 @@ impl Seed000Robot {
             hold_ee: Vector3::zeros(),
             hold_mp: Vector2::zeros(),
             was_fresh: false,
+            origin_set: false,
+            indexed: false,
             t0: 0.0,
             seq: 0,
             diag: RobotDiag::default(),
@@ -768,25 +885,120 @@ fn hold_motion<const N: usize>(
 }
 
 impl RobotController for Seed000Robot {
+    /// No ramp: the activation restarts the filters at the measurement, keeps θ̂ and the task
+    /// origin, and the first torque already carries the model's gravity compensation Y θ̂
+    /// (a ramp from 0 would drop the arm from the plant's gravity-compensated hold).
+    fn ramp_in(&self) -> bool {
+        false
+    }
+
+    /// New gains between cycles, as [`Seed000Operator`]'s reload: (15)/(19) keeps θ̂, the
+    /// filters of (61)/(49) and the admittance velocity are kept; Υ1 cannot change.
+    fn reload(&mut self, gains: &Gains) -> Result<(), String> {
+        let adm = gains.admittance_config().map_err(|e| e.to_string())?;
+        adm.validate()
+            .map_err(|e| format!("profile.admittance: {e}"))?;
+        let (_, lower, upper) = parameter_bounds(&wmm_nominal(&self.wmm, &adm), 1e-2);
+        let k_gain = discrete_gain_cap(
+            &gains.remote_k_gain().map_err(|e| e.to_string())?,
+            &self.wmm.mass_matrix(&tandem_model::q_re0()).diagonal(),
+        );
+        let cfg = AdaptiveConfig {
+            k_gain,
+            rate: SVector::repeat(gains.remote.rate),
+            lower,
+            upper,
+            theta0: *self.adaptive.theta_hat(),
+            sign_gain_alpha_h: 0.0,
+        };
+        cfg.validate().map_err(|e| format!("profile.remote: {e}"))?;
+        let sing = gains.singularity_gains();
+        sing.validate()
+            .map_err(|e| format!("profile.redundancy: {e}"))?;
+        let teleop = match &self.teleop {
+            Some(t) => {
+                let g1 = gains.primary_gains().map_err(|e| e.to_string())?;
+                let g2 = gains.secondary_gains().map_err(|e| e.to_string())?;
+                if g1.upsilon_s_per_kg != t.g1.upsilon_s_per_kg {
+                    return Err(
+                        "profile.primary.upsilon_s_per_kg: cannot change at runtime (restart)"
+                            .into(),
+                    );
+                }
+                g1.validate().map_err(|e| format!("profile.primary: {e}"))?;
+                g2.validate()
+                    .map_err(|e| format!("profile.secondary: {e}"))?;
+                Some((g1, g2))
+            }
+            None => None,
+        };
+        let tracking = match (&self.teleop, &gains.trajectory) {
+            (Some(_), _) => None,
+            (None, Some(t)) => Some((
+                t.gamma_e_per_s
+                    .to_svector::<3>("profile.trajectory.gamma_e_per_s")
+                    .map_err(|e| e.to_string())?,
+                t.gamma_p_per_s
+                    .to_svector::<2>("profile.trajectory.gamma_p_per_s")
+                    .map_err(|e| e.to_string())?,
+            )),
+            (None, None) => {
+                return Err("profile.trajectory: required by mode = \"tracking\"".into())
+            }
+        };
+        // all valid: nothing below can fail
+        let e = |e: crate::laws::LawError| e.to_string();
+        self.adaptive.configure(&cfg).map_err(e)?;
+        self.admittance.configure(&adm).map_err(e)?;
+        if let (Some(t), Some((g1, g2))) = (&mut self.teleop, teleop) {
+            t.p1.configure(&g1).map_err(e)?;
+            t.p2.configure(&g2).map_err(e)?;
+            t.g1 = g1;
+            t.g2 = g2;
+        }
+        if let Some((ge, gp)) = tracking {
+            self.gamma_e = ge;
+            self.gamma_p = gp;
+        }
+        self.k_gain = cfg.k_gain;
+        self.bounds = (lower, upper);
+        self.sing = sing;
+        Ok(())
+    }
+
     fn activate(&mut self, input: &RobotIn) {
         let (q, v) = Self::inputs(input);
-        self.off_ee = self.wmm.ee_position(&q);
-        self.off_mp = Wmm::mp_position(&q);
-        self.hold_ee = Vector3::zeros();
-        self.hold_mp = Vector2::zeros();
+        if !self.origin_set {
+            // first activation: the task origin and the tracking clock (see module doc)
+            self.off_ee = self.wmm.ee_position(&q);
+            self.off_mp = Wmm::mp_position(&q);
+            self.t0 = input.t_s;
+            self.origin_set = true;
+        }
+        let x_ee = self.wmm.ee_position(&q) - self.off_ee;
+        let x_mp = Wmm::mp_position(&q) - self.off_mp;
+        // until a fresh operator packet arrives, hold where the robot is
+        self.hold_ee = x_ee;
+        self.hold_mp = x_mp;
         self.was_fresh = false;
-        self.t0 = input.t_s;
         let f = Vector3::new(input.f_ee[0], input.f_ee[1], input.f_ee[2]).map(finite_or_zero);
         if let Some(t) = &mut self.teleop {
             t.p1.activate(&TeleopSiteInput {
                 own: PointMeasurement {
-                    x_m: Vector3::zeros(),
+                    x_m: x_ee,
                     xdot_m_s: Vector3::zeros(),
                     f_n: f,
                 },
                 remote: SitePacket::default(),
             });
-            t.p2.activate(&SecondaryRobotInput::default());
+            t.p2.activate(&SecondaryRobotInput {
+                own: PointMeasurement {
+                    x_m: x_mp,
+                    xdot_m_s: Vector2::zeros(),
+                    f_n: Vector2::zeros(),
+                },
+                ..SecondaryRobotInput::default()
+            });
         }
         self.adaptive.activate(&AdaptiveInput::default());
         self.admittance.activate(&AdmittanceInput {
@@ -816,6 +1028,40 @@ impl RobotController for Seed000Robot {
         let j1d = jud * s + ju * sd;
         let j2 = w.j2(&q);
         let j2d = w.j2_dot(&q, &v);
+        // teleop: index the origin once against the first fresh operator packet, so that the
+        // robot's pose now corresponds to k_p x̃_lo now (a robot site restarted mid-task would
+        // otherwise take its current pose for the operator's origin and jump to close the gap)
+        if input.operator_fresh && !self.indexed {
+            if let Some(t) = &mut self.teleop {
+                let r1 = packet_in::<3>(&input.operator.channels[0]);
+                let r2 = packet_in::<2>(&input.operator.channels[1]);
+                self.off_ee = fr.tool_pos - t.g1.k_p.component_mul(&r1.kin.x_m);
+                self.off_mp = Wmm::mp_position(&q) - t.g2.k_p.component_mul(&r2.kin.x_m);
+                let (xe, xm) = (
+                    fr.tool_pos - self.off_ee,
+                    Wmm::mp_position(&q) - self.off_mp,
+                );
+                t.p1.activate(&TeleopSiteInput {
+                    own: PointMeasurement {
+                        x_m: xe,
+                        xdot_m_s: Vector3::zeros(),
+                        f_n: f_ee,
+                    },
+                    remote: SitePacket::default(),
+                });
+                t.p2.activate(&SecondaryRobotInput {
+                    own: PointMeasurement {
+                        x_m: xm,
+                        xdot_m_s: Vector2::zeros(),
+                        f_n: Vector2::zeros(),
+                    },
+                    ..SecondaryRobotInput::default()
+                });
+                self.hold_ee = xe;
+                self.hold_mp = xm;
+            }
+            self.indexed = true;
+        }
         let x_ee = fr.tool_pos - self.off_ee;
         let x_mp = Wmm::mp_position(&q) - self.off_mp;
         let xd_ee = j1 * v;
@@ -968,21 +1214,25 @@ impl RobotController for Seed000Robot {
             f_star_n: None,
         };
         self.adaptive.step(dt, &inp, &mut self.ad_out);
-        // discrete-time guard on the coupled arm modes (see `arm_gain_scale`)
+        // discrete-time guard on the coupled arm modes (see `discrete_gain_scales`)
         let m_u = w.chain.mass_matrix(&fr);
         let m_arm = m_u.fixed_view::<7, 7>(3, 3).into_owned();
         let k_arm = self.k_gain.fixed_rows::<7>(4).into_owned();
-        let scale = arm_gain_scale(
+        let sc = discrete_gain_scales(
             &m_arm,
             &k_arm,
             NOMINAL_DT_S.max(if dt.is_finite() { dt } else { 0.0 }),
         );
         let mut tau = self.ad_out.tau;
         for i in 0..7 {
-            tau[4 + i] -= (1.0 - scale) * k_arm[i] * rho[4 + i];
+            tau[4 + i] -= (1.0 - sc[i]) * k_arm[i] * rho[4 + i];
         }
         let tau = tau.map(finite_or_zero);
-        self.diag.arm_gain_scale = scale;
+        self.diag.arm_gain_scale = sc.min();
+        for i in 0..7 {
+            self.diag.arm_tau_feedback[i] = sc[i] * k_arm[i] * rho[4 + i];
+            self.diag.arm_tau_model[i] = tau[4 + i] - self.diag.arm_tau_feedback[i];
+        }
 
         // E_re τ_re: arm torques direct, wheel torques through the admittance
         for i in 0..7 {

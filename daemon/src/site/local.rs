@@ -5,14 +5,16 @@
 //! whose descriptor has not arrived is INACTIVE: its command is zero torque flagged
 //! `SAFE_STATE`, so the shim holds its own safe state. The robot packet is stale when older than
 //! T2 + `watchdog.teleop_margin_ms`; the controller then gets `robot_fresh = false` and must hold
-//! gently. An e-stop latches every device into safe state until a reset.
+//! gently. An e-stop latches every device into safe state until a reset. A cycle gap longer than
+//! the device timeout (this process stalled) deactivates the law for that cycle, so it
+//! re-activates bumplessly. A device descriptor is used only if [`descriptor_ok`].
 
-use super::{condition, Component, EstopLatch, InputTrack, OutputCounters};
+use super::{condition, Component, EstopLatch, InputTrack, OutputCounters, Ramp};
 use crate::controller::{OperatorController, OperatorIn, OperatorOut};
 use tandem_ipc::names::{Direction, LinkEnd};
 use tandem_ipc::{
     command_mode, flags, source, ControlRequest, DeviceDescriptor, Header, JointCommand,
-    JointState, Limits, OperatorPacket, RobotPacket, MAX_JOINTS,
+    JointState, Limits, OperatorPacket, RobotPacket, Validate, MAX_JOINTS,
 };
 use tandem_runtime::ports::{drain, publish, ChannelKind, Ports, Pub, Sub};
 use tandem_runtime::status::StatusReporter;
@@ -29,6 +31,23 @@ pub struct DeviceLink {
     pub component: Component,
     cmd: JointCommand,
     seq: u64,
+    /// Descriptors refused by [`descriptor_ok`].
+    pub bad_descriptors: u64,
+}
+
+/// Largest torque limit a device may announce, N·m (N for prismatic joints).
+pub const DESCRIPTOR_TORQUE_MAX: f64 = 1e3;
+
+/// A descriptor the site can command by: flagged valid, 1..=`MAX_JOINTS` joints, and every
+/// joint's torque limit finite in `[0, DESCRIPTOR_TORQUE_MAX]` (outputs are clamped to it, so a
+/// NaN or infinite limit would let anything through).
+pub fn descriptor_ok(d: &DeviceDescriptor) -> bool {
+    let n = d.dof as usize;
+    d.header.is_valid()
+        && (1..=MAX_JOINTS).contains(&n)
+        && d.torque_max[..n]
+            .iter()
+            .all(|t| t.is_finite() && (0.0..=DESCRIPTOR_TORQUE_MAX).contains(t))
 }
 
 /// The operator site.
@@ -48,6 +67,11 @@ pub struct LocalSite<C: OperatorController> {
     packet_seq: u64,
     start_ns: Option<u64>,
     pub outputs: OutputCounters,
+    /// A cycle gap longer than this (the device timeout) is a stall of this process, ns.
+    stall_ns: u64,
+    /// Cycles that followed a stall of this process (the law re-activates after each).
+    pub stalls: u64,
+    ramp: Ramp,
 }
 
 fn err<E: core::fmt::Display>(e: E) -> String {
@@ -94,6 +118,7 @@ impl<C: OperatorController> LocalSite<C> {
                 component: Component::default(),
                 cmd: JointCommand::zeroed(),
                 seq: 0,
+                bad_descriptors: 0,
             });
         }
         let teleop_timeout =
@@ -129,7 +154,26 @@ impl<C: OperatorController> LocalSite<C> {
             packet_seq: 0,
             start_ns: None,
             outputs: OutputCounters::default(),
+            stall_ns: device_timeout,
+            stalls: 0,
+            ramp: Ramp::new(dep.rate_hz),
         })
+    }
+}
+
+impl<C: OperatorController> LocalSite<C> {
+    /// The watchdog figures of the exit summary: each device link and the robot packets.
+    pub fn watchdog_json(&self) -> serde_json::Value {
+        let mut m = serde_json::Map::new();
+        for d in self.devices.iter().flatten() {
+            let mut j = d.track.json();
+            j["bad_descriptors"] = d.bad_descriptors.into();
+            j["activations"] = d.component.activations.into();
+            m.insert(d.name.clone(), j);
+        }
+        m.insert("robot_packets".into(), self.robot.json());
+        m.insert("stalls".into(), self.stalls.into());
+        m.into()
     }
 }
 
@@ -150,8 +194,10 @@ impl<C: OperatorController> CycleTask for LocalSite<C> {
                 continue;
             };
             drain(&d.desc_sub, |desc| {
-                if desc.header.is_valid() && (desc.dof as usize) <= MAX_JOINTS {
+                if descriptor_ok(desc) {
                     d.descriptor = Some(*desc);
+                } else {
+                    d.bad_descriptors += 1;
                 }
             });
             // until the shim has announced the device, its states cannot be checked: leave them
@@ -175,11 +221,23 @@ impl<C: OperatorController> CycleTask for LocalSite<C> {
         self.input.robot = self.robot.latest;
         self.teleop.update(self.input.robot_fresh);
 
-        // law
-        let run = all_fresh && !self.estop.latched;
+        // law: after a stall of this process (SIGSTOP, a long preemption) the law re-activates,
+        // re-coupling bumplessly from the current measurement instead of acting on state that
+        // moved while it was not looking
+        let stalled = c.dt_s * 1e9 > self.stall_ns as f64;
+        self.stalls += u64::from(stalled);
+        let run = all_fresh && !self.estop.latched && !stalled;
+        // stopping (SIGTERM/SIGINT): the law goes inactive, every output is the safe one
+        let run = run && !c.stopping;
         if self.law.update(run) {
             self.controller.activate(&self.input);
+            self.ramp.restart();
         }
+        let scale = if self.law.active() {
+            self.ramp.next_scale()
+        } else {
+            0.0
+        };
         if run {
             self.controller.step(&self.input, &mut self.out);
         }
@@ -199,7 +257,7 @@ impl<C: OperatorController> CycleTask for LocalSite<C> {
             for (i, (t, lim)) in d.cmd.torque.iter_mut().zip(limit.iter()).enumerate() {
                 *t = if active && i < dof {
                     condition(
-                        self.out.torque[k][i],
+                        self.out.torque[k][i] * scale,
                         *lim,
                         &mut self.outputs.non_finite,
                         &mut self.outputs.clamped,
@@ -219,10 +277,15 @@ impl<C: OperatorController> CycleTask for LocalSite<C> {
             self.outputs.sent += 1;
         }
         if self.law.active() {
-            self.packet_seq += 1;
+            // the packet leaves only if the robot site would accept it (finite, in range)
             let mut p = self.out.packet;
-            p.header = Header::valid(self.packet_seq, now, source::DAEMON_LOCAL);
-            publish(&self.packet_pub, &p);
+            p.header = Header::valid(self.packet_seq + 1, now, source::DAEMON_LOCAL);
+            if p.validate(&self.robot.limits).is_ok() {
+                self.packet_seq += 1;
+                publish(&self.packet_pub, &p);
+            } else {
+                self.outputs.packets_refused += 1;
+            }
         }
         LoopControl::Continue
     }

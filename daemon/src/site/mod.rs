@@ -11,7 +11,17 @@ use tandem_runtime::metrics::LoopMetrics;
 use tandem_runtime::ports::{drain, Sub};
 use tandem_runtime::status::StatusReporter;
 
+/// How far a sender's stamp may lie in this receiver's future, ns (same host clock).
+pub const STAMP_FUTURE_TOLERANCE_NS: u64 = 5_000_000;
+
 /// Latest accepted sample of one input stream and its watchdog.
+///
+/// A sample is accepted when it is not already older than `timeout_ns` (sender stamp), its
+/// content validates against `limits`, and its header passes the
+/// [`SequenceGuard`] (sequence advances, stamp neither backwards nor beyond
+/// [`STAMP_FUTURE_TOLERANCE_NS`] ahead); the input is fresh while the accepted sender stamp is at
+/// most `timeout_ns` old. On going stale the sequence history is forgotten, so a restarted
+/// sender (another sequence, another clock base) is taken again at once.
 pub struct InputTrack<T: Copy> {
     pub latest: T,
     guard: SequenceGuard,
@@ -25,6 +35,10 @@ pub struct InputTrack<T: Copy> {
     pub rejected: u64,
     /// Fresh → stale transitions.
     pub trips: u64,
+    /// Stale → fresh transitions (the first included).
+    pub recoveries: u64,
+    /// Largest age of the newest accepted sample when the input went stale, ns.
+    pub detect_age_max_ns: u64,
     was_fresh: bool,
 }
 
@@ -43,41 +57,71 @@ impl<
             received: 0,
             rejected: 0,
             trips: 0,
+            recoveries: 0,
+            detect_age_max_ns: 0,
             was_fresh: false,
         }
+    }
+
+    /// Judges one received sample: keeps it as the latest if valid, else counts it rejected.
+    /// Returns whether it was accepted.
+    pub fn offer(&mut self, s: &T, now_ns: u64) -> bool {
+        self.received += 1;
+        let ok = now_ns.saturating_sub(s.header().stamp_ns) <= self.timeout_ns
+            && s.validate(&self.limits).is_ok()
+            && self
+                .guard
+                .check(s.header(), now_ns, STAMP_FUTURE_TOLERANCE_NS)
+                .is_ok();
+        if ok {
+            self.latest = *s;
+            self.stamp_ns = s.header().stamp_ns;
+            self.accepted_at_ns = Some(now_ns);
+        } else {
+            self.rejected += 1;
+        }
+        ok
+    }
+
+    /// Ends a cycle's input: updates the watchdog and returns whether the input is fresh.
+    pub fn settle(&mut self, now_ns: u64, m: &mut LoopMetrics) -> bool {
+        let age = now_ns.saturating_sub(self.stamp_ns);
+        let fresh = self.accepted_at_ns.is_some() && age <= self.timeout_ns;
+        if self.was_fresh && !fresh {
+            self.trips += 1;
+            m.watchdog_trips += 1;
+            self.detect_age_max_ns = self.detect_age_max_ns.max(age);
+            self.guard.reset();
+        }
+        if fresh && !self.was_fresh {
+            self.recoveries += 1;
+        }
+        self.was_fresh = fresh;
+        fresh
     }
 
     /// Takes every pending sample; keeps the newest valid one. Returns whether it is fresh:
     /// its sender stamp is at most `timeout_ns` old.
     pub fn poll(&mut self, sub: &Sub<T>, now_ns: u64, m: &mut LoopMetrics) -> bool {
-        let (guard, limits, latest) = (&mut self.guard, &self.limits, &mut self.latest);
-        let mut got = None;
-        let mut rejected = 0;
-        let n = drain(sub, |s| {
-            if s.validate(limits).is_ok() && guard.check(s.header(), now_ns, 5_000_000).is_ok() {
-                *latest = *s;
-                got = Some(s.header().stamp_ns);
-            } else {
-                rejected += 1;
-            }
-        });
-        self.received += n;
-        self.rejected += rejected;
-        m.samples_received += n;
-        m.samples_rejected += rejected;
-        if let Some(stamp) = got {
-            self.stamp_ns = stamp;
-            self.accepted_at_ns = Some(now_ns);
-            m.record_input_age(now_ns.saturating_sub(stamp));
+        let (received, rejected) = (self.received, self.rejected);
+        let mut got = false;
+        drain(sub, |s| got |= self.offer(s, now_ns));
+        m.samples_received += self.received - received;
+        m.samples_rejected += self.rejected - rejected;
+        if got {
+            m.record_input_age(now_ns.saturating_sub(self.stamp_ns));
         }
-        let fresh = self.accepted_at_ns.is_some()
-            && now_ns.saturating_sub(self.stamp_ns) <= self.timeout_ns;
-        if self.was_fresh && !fresh {
-            self.trips += 1;
-            m.watchdog_trips += 1;
-        }
-        self.was_fresh = fresh;
-        fresh
+        self.settle(now_ns, m)
+    }
+
+    /// The watchdog figures of the exit summary.
+    pub fn json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "received": self.received, "rejected": self.rejected,
+            "trips": self.trips, "recoveries": self.recoveries,
+            "detect_age_max_ns": self.detect_age_max_ns, "timeout_ns": self.timeout_ns,
+            "gaps": self.guard.gaps,
+        })
     }
 }
 
@@ -185,6 +229,35 @@ pub fn condition(v: f64, limit: f64, non_finite: &mut u64, clamped: &mut u64) ->
     v
 }
 
+/// How long a law's commands ramp in after each (re-)activation, s.
+pub const RAMP_S: f64 = 0.5;
+
+/// Bumpless (re-)activation at the output boundary: after each activation the law's commands
+/// are scaled from 0 up to 1 over `cycles` cycles, so a law that re-couples onto a state that
+/// moved while it was inactive (a restarted plant, a stalled site) cannot jump the torque.
+#[derive(Debug, Clone, Copy)]
+pub struct Ramp {
+    k: u64,
+    cycles: u64,
+}
+
+impl Ramp {
+    /// A ramp of [`RAMP_S`] at `rate_hz`, finished (scale 1) until the first restart.
+    pub fn new(rate_hz: f64) -> Self {
+        let cycles = ((RAMP_S * rate_hz).round() as u64).max(1);
+        Self { k: cycles, cycles }
+    }
+    /// Starts ramping in from 0 (call on activation).
+    pub fn restart(&mut self) {
+        self.k = 0;
+    }
+    /// This cycle's scale in (0, 1]; advances the ramp.
+    pub fn next_scale(&mut self) -> f64 {
+        self.k = self.k.saturating_add(1).min(self.cycles);
+        self.k as f64 / self.cycles as f64
+    }
+}
+
 /// Output-conditioning counters.
 #[derive(Debug, Default, Clone, Copy)]
 pub struct OutputCounters {
@@ -192,6 +265,8 @@ pub struct OutputCounters {
     pub clamped: u64,
     pub sent: u64,
     pub sent_safe: u64,
+    /// Teleop packets not sent because they would not validate at the other site.
+    pub packets_refused: u64,
 }
 
 #[cfg(test)]
@@ -207,6 +282,18 @@ mod tests {
         assert_eq!(condition(-5.0, -1.0, &mut nf, &mut cl), -1.0);
         assert_eq!(condition(0.5, 1.0, &mut nf, &mut cl), 0.5);
         assert_eq!((nf, cl), (2, 2));
+    }
+
+    #[test]
+    fn ramp_scales_in_after_activation() {
+        let mut r = Ramp::new(1000.0);
+        assert_eq!(r.next_scale(), 1.0);
+        r.restart();
+        assert!((r.next_scale() - 0.002).abs() < 1e-12);
+        for _ in 0..600 {
+            r.next_scale();
+        }
+        assert_eq!(r.next_scale(), 1.0);
     }
 
     #[test]

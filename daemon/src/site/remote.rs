@@ -5,15 +5,17 @@
 //! INACTIVE and the command is flagged `SAFE_STATE` with zero wheel speeds and zero torques, so
 //! the plant holds its own safe state (arm damped, wheels stopped). The operator packet is
 //! stale when older than T1 + `watchdog.teleop_margin_ms`; the controller then gets
-//! `operator_fresh = false` and must hold the EE and MP.
+//! `operator_fresh = false` and must hold the EE and MP. A cycle gap longer than the plant
+//! timeout (this process stalled) deactivates the law for that cycle, so it re-activates
+//! bumplessly.
 
 use super::local::configured_delay_ms;
-use super::{condition, Component, EstopLatch, InputTrack, OutputCounters};
+use super::{condition, Component, EstopLatch, InputTrack, OutputCounters, Ramp};
 use crate::controller::{RobotController, RobotIn, RobotOut};
 use tandem_ipc::names::{Direction, LinkEnd};
 use tandem_ipc::{
     command_mode, flags, source, ControlRequest, Header, JointCommand, JointState, Limits,
-    OperatorPacket, RobotPacket,
+    OperatorPacket, RobotPacket, Validate,
 };
 use tandem_runtime::ports::{publish, ChannelKind, Ports, Pub, Sub};
 use tandem_runtime::status::StatusReporter;
@@ -45,6 +47,11 @@ pub struct RemoteSite<C: RobotController> {
     packet_seq: u64,
     start_ns: Option<u64>,
     pub outputs: OutputCounters,
+    /// A cycle gap longer than this (the plant timeout) is a stall of this process, ns.
+    stall_ns: u64,
+    /// Cycles that followed a stall of this process (the law re-activates after each).
+    pub stalls: u64,
+    ramp: Ramp,
 }
 
 fn err<E: core::fmt::Display>(e: E) -> String {
@@ -112,6 +119,19 @@ impl<C: RobotController> RemoteSite<C> {
             packet_seq: 0,
             start_ns: None,
             outputs: OutputCounters::default(),
+            stall_ns: (dep.watchdog.plant_timeout_ms * 1e6) as u64,
+            stalls: 0,
+            ramp: Ramp::new(dep.rate_hz),
+        })
+    }
+}
+
+impl<C: RobotController> RemoteSite<C> {
+    /// The watchdog figures of the exit summary: the plant link and the operator packets.
+    pub fn watchdog_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "plant": self.plant.json(), "operator_packets": self.operator.json(),
+            "stalls": self.stalls,
         })
     }
 }
@@ -134,10 +154,23 @@ impl<C: RobotController> CycleTask for RemoteSite<C> {
         i.operator = self.operator.latest;
         self.teleop.update(i.operator_fresh);
 
-        let run = i.plant_fresh && !self.estop.latched;
+        // after a stall of this process the law re-activates (bumpless re-coupling)
+        let stalled = c.dt_s * 1e9 > self.stall_ns as f64;
+        self.stalls += u64::from(stalled);
+        let run = i.plant_fresh && !self.estop.latched && !stalled;
+        // stopping (SIGTERM/SIGINT): the law goes inactive, every output is the safe one
+        let run = run && !c.stopping;
         if self.law.update(run) {
             self.controller.activate(&self.input);
+            if self.controller.ramp_in() {
+                self.ramp.restart();
+            }
         }
+        let scale = if self.law.active() {
+            self.ramp.next_scale()
+        } else {
+            0.0
+        };
         if run {
             self.controller.step(&self.input, &mut self.out);
         }
@@ -153,7 +186,7 @@ impl<C: RobotController> CycleTask for RemoteSite<C> {
         for k in 0..4 {
             cmd.velocity[k] = if active {
                 condition(
-                    self.out.wheel_velocity[k],
+                    self.out.wheel_velocity[k] * scale,
                     WHEEL_SPEED_LIMIT,
                     &mut o.non_finite,
                     &mut o.clamped,
@@ -166,7 +199,7 @@ impl<C: RobotController> CycleTask for RemoteSite<C> {
         for (k, lim) in ARM_TORQUE_LIMIT.iter().enumerate() {
             cmd.torque[4 + k] = if active {
                 condition(
-                    self.out.arm_torque[k],
+                    self.out.arm_torque[k] * scale,
                     *lim,
                     &mut o.non_finite,
                     &mut o.clamped,
@@ -186,10 +219,15 @@ impl<C: RobotController> CycleTask for RemoteSite<C> {
         publish(&self.cmd_pub, cmd);
         o.sent += 1;
         if active {
-            self.packet_seq += 1;
+            // the packet leaves only if the operator site would accept it (finite, in range)
             let mut p = self.out.packet;
-            p.header = Header::valid(self.packet_seq, now, source::DAEMON_REMOTE);
-            publish(&self.packet_pub, &p);
+            p.header = Header::valid(self.packet_seq + 1, now, source::DAEMON_REMOTE);
+            if p.validate(&self.operator.limits).is_ok() {
+                self.packet_seq += 1;
+                publish(&self.packet_pub, &p);
+            } else {
+                o.packets_refused += 1;
+            }
         }
         LoopControl::Continue
     }

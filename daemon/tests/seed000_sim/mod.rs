@@ -1,7 +1,7 @@
 //! Shared in-process plants for the seed-000 controller tests (no transport).
 #![allow(dead_code)]
 
-use nalgebra::{SVector, Vector2, Vector3, Vector4};
+use nalgebra::{SMatrix, SVector, Vector2, Vector3, Vector4};
 use tandem_daemon::controller::{RobotIn, RobotOut};
 use tandem_model::{q_re0, Pantograph, Phantom, Wmm};
 
@@ -64,7 +64,9 @@ impl WmmPlant {
 }
 
 /// A haptic device held by an operator: eq. (1) hand M_h ẍ + D_h ẋ + K_h (x − x*) = −f_h,
-/// the hand rigidly attached to the handle, so the device sees f_h from the hand.
+/// the hand rigidly attached to the handle. As in the shim's simulation (eq. (6)), the hand mass
+/// is folded into the device's mass matrix (implicit): an explicit −M_h ẍ of the last step with
+/// M_h above the device's apparent mass at the handle would itself diverge at the sampling rate.
 pub struct Hand<const N: usize> {
     pub m: f64,
     pub d: f64,
@@ -73,22 +75,46 @@ pub struct Hand<const N: usize> {
 }
 
 impl<const N: usize> Hand<N> {
-    /// The force the operator applies to the handle, given handle x, ẋ and last ẍ.
-    pub fn force(
-        &self,
-        x: &SVector<f64, N>,
-        xd: &SVector<f64, N>,
-        xdd: &SVector<f64, N>,
-    ) -> SVector<f64, N> {
-        (self.target - x) * self.k - xd * self.d - xdd * self.m
+    /// The hand's spring-damper force on the handle (without its inertial reaction).
+    pub fn passive(&self, x: &SVector<f64, N>, xd: &SVector<f64, N>) -> SVector<f64, N> {
+        (self.target - x) * self.k - xd * self.d
     }
+}
+
+/// Combined device + hand step (eq. (6)): (M + M_h JᵀJ) q̈ = τ + Jᵀ(f_pass − M_h J̇q̇) − bias;
+/// returns the handle force the hand applies, f_h = f_pass − M_h (J q̈ + J̇ q̇) (the F/T reading).
+#[allow(clippy::too_many_arguments)]
+fn hand_step<const N: usize>(
+    q: &mut SVector<f64, N>,
+    qd: &mut SVector<f64, N>,
+    j: &SMatrix<f64, N, N>,
+    jdqd: &SVector<f64, N>,
+    m: &SMatrix<f64, N, N>,
+    bias: &SVector<f64, N>,
+    tau: &SVector<f64, N>,
+    hand: &Hand<N>,
+    x: &SVector<f64, N>,
+    dt: f64,
+) -> SVector<f64, N> {
+    let xd = j * *qd;
+    let pass = hand.passive(x, &xd);
+    let mm = m + j.transpose() * j * hand.m;
+    let rhs = tau + j.transpose() * (pass - jdqd * hand.m) - bias;
+    let qdd = mm
+        .cholesky()
+        .expect("device + hand mass matrix")
+        .solve(&rhs);
+    *qd += qdd * dt;
+    *q += *qd * dt;
+    pass - (j * qdd + jdqd) * hand.m
 }
 
 pub struct PhantomPlant {
     pub dev: Phantom,
     pub q: Vector3<f64>,
     pub qd: Vector3<f64>,
-    pub xdd: Vector3<f64>,
+    /// Last handle force of the hand (the sensor reading).
+    pub f_h: Vector3<f64>,
 }
 
 impl PhantomPlant {
@@ -97,7 +123,7 @@ impl PhantomPlant {
             dev: Phantom::default(),
             q,
             qd: Vector3::zeros(),
-            xdd: Vector3::zeros(),
+            f_h: Vector3::zeros(),
         }
     }
     pub fn x(&self) -> Vector3<f64> {
@@ -106,16 +132,28 @@ impl PhantomPlant {
     pub fn xd(&self) -> Vector3<f64> {
         self.dev.jacobian(&self.q) * self.qd
     }
-    /// One step with torque `tau` and operator force `f_h` (held over dt).
-    pub fn step(&mut self, tau: &Vector3<f64>, f_h: &Vector3<f64>, dt: f64) {
-        let xd0 = self.xd();
-        let qdd = self
-            .dev
-            .forward_dynamics(&self.q, &self.qd, tau, f_h)
-            .expect("phantom FD");
-        self.qd += qdd * dt;
-        self.q += self.qd * dt;
-        self.xdd = (self.xd() - xd0) / dt;
+    /// One step with torque `tau`, the hand attached.
+    pub fn step(&mut self, tau: &Vector3<f64>, hand: &Hand<3>, dt: f64) {
+        let (q, qd) = (self.q, self.qd);
+        let j = self.dev.jacobian(&q);
+        let jdqd = self.dev.jacobian_dot(&q, &qd) * qd;
+        let m = self.dev.mass_matrix(&q);
+        let bias = self.dev.coriolis_matrix(&q, &qd) * qd
+            + self.dev.gravity_torque(&q)
+            + self.dev.friction_torque(&qd, &qd);
+        let x = self.x();
+        self.f_h = hand_step(
+            &mut self.q,
+            &mut self.qd,
+            &j,
+            &jdqd,
+            &m,
+            &bias,
+            tau,
+            hand,
+            &x,
+            dt,
+        );
     }
 }
 
@@ -123,7 +161,8 @@ pub struct PantoPlant {
     pub dev: Pantograph,
     pub q: Vector2<f64>,
     pub qd: Vector2<f64>,
-    pub xdd: Vector2<f64>,
+    /// Last handle force of the hand (the sensor reading).
+    pub f_h: Vector2<f64>,
 }
 
 impl PantoPlant {
@@ -132,7 +171,7 @@ impl PantoPlant {
             dev: Pantograph::default(),
             q,
             qd: Vector2::zeros(),
-            xdd: Vector2::zeros(),
+            f_h: Vector2::zeros(),
         }
     }
     pub fn x(&self) -> Vector2<f64> {
@@ -141,14 +180,28 @@ impl PantoPlant {
     pub fn xd(&self) -> Vector2<f64> {
         self.dev.jacobian(&self.q).expect("pantograph J") * self.qd
     }
-    pub fn step(&mut self, tau: &Vector2<f64>, f_h: &Vector2<f64>, dt: f64) {
-        let xd0 = self.xd();
-        let qdd = self
-            .dev
-            .forward_dynamics(&self.q, &self.qd, tau, f_h)
-            .expect("pantograph FD");
-        self.qd += qdd * dt;
-        self.q += self.qd * dt;
-        self.xdd = (self.xd() - xd0) / dt;
+    /// One step with torque `tau`, the hand attached.
+    pub fn step(&mut self, tau: &Vector2<f64>, hand: &Hand<2>, dt: f64) {
+        let (q, qd) = (self.q, self.qd);
+        let d = &self.dev;
+        let j = d.jacobian(&q).expect("pantograph J");
+        let jdqd = d.jacobian_dot(&q, &qd).expect("pantograph J̇") * qd;
+        let m = d.mass_matrix(&q).expect("pantograph M");
+        let bias = d.coriolis_matrix(&q, &qd).expect("pantograph C") * qd
+            + d.gravity_torque(&q)
+            + d.friction_torque(&qd, &qd);
+        let x = self.x();
+        self.f_h = hand_step(
+            &mut self.q,
+            &mut self.qd,
+            &j,
+            &jdqd,
+            &m,
+            &bias,
+            tau,
+            hand,
+            &x,
+            dt,
+        );
     }
 }

@@ -102,6 +102,10 @@ pub struct ScriptConfig {
     pub start: Vec<f64>,
     #[serde(rename = "phase", default)]
     pub phases: Vec<PhaseConfig>,
+    /// Repeat the script: forward to the last phase's end, back along the same path to the
+    /// start, and again (`tandem soak`). Default: play once, then hold.
+    #[serde(rename = "loop", default)]
+    pub looping: bool,
 }
 
 /// A validated script with fixed capacity (no allocation when evaluated).
@@ -111,6 +115,8 @@ pub struct Script<const D: usize> {
     pub device_home: SVector<f64, D>,
     pub start: SVector<f64, D>,
     n: usize,
+    /// Ping-pong period's half (the last phase's end), if the script loops.
+    loop_s: Option<f64>,
     t0: [f64; MAX_PHASES],
     dur: [f64; MAX_PHASES],
     to: [SVector<f64, D>; MAX_PHASES],
@@ -189,6 +195,7 @@ impl<const D: usize> Script<D> {
             device_home,
             start,
             n: c.phases.len(),
+            loop_s: None,
             t0: [0.0; MAX_PHASES],
             dur: [0.0; MAX_PHASES],
             to: [SVector::zeros(); MAX_PHASES],
@@ -210,6 +217,9 @@ impl<const D: usize> Script<D> {
             s.dur[i] = p.duration_s;
             s.to[i] = vec_of::<D>(&f("to"), &p.to)?;
         }
+        if c.looping && prev_end > 0.0 {
+            s.loop_s = Some(prev_end);
+        }
         Ok(s)
     }
 
@@ -220,6 +230,7 @@ impl<const D: usize> Script<D> {
             device_home,
             start,
             n: 0,
+            loop_s: None,
             t0: [0.0; MAX_PHASES],
             dur: [0.0; MAX_PHASES],
             to: [SVector::zeros(); MAX_PHASES],
@@ -238,6 +249,19 @@ impl<const D: usize> Script<D> {
 
     /// The operator's intended handle position at `t` (teleop frame): minimum-jerk segments.
     pub fn x_ref(&self, t: f64) -> SVector<f64, D> {
+        let t = match self.loop_s {
+            // forward, then backward along the same path: continuous, and the way back is
+            // as collision-free as the way there
+            Some(p) => {
+                let m = t.rem_euclid(2.0 * p);
+                if m <= p {
+                    m
+                } else {
+                    2.0 * p - m
+                }
+            }
+            None => t,
+        };
         let mut from = self.start;
         for i in 0..self.n {
             if t < self.t0[i] {
@@ -323,5 +347,42 @@ impl<const D: usize> Operator<D> {
         xd: &SVector<f64, D>,
     ) -> SVector<f64, D> {
         f_star - xd * self.d_h - (x - x_ref) * self.k_h
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn config(looping: bool) -> ScriptConfig {
+        ScriptConfig {
+            k_p: 1.0,
+            frame_rotation: vec![vec![1.0, 0.0], vec![0.0, 1.0]],
+            device_home: vec![0.0, 0.0],
+            start: vec![0.0, 0.0],
+            phases: vec![PhaseConfig {
+                name: "out".into(),
+                start_s: 1.0,
+                duration_s: 2.0,
+                to: vec![0.1, 0.0],
+            }],
+            looping,
+        }
+    }
+
+    #[test]
+    fn a_looping_script_plays_forward_then_back() {
+        let once = Script::<2>::from_config(&config(false), "s").unwrap();
+        let looped = Script::<2>::from_config(&config(true), "s").unwrap();
+        // period 2 × 3 s: t and 6 − t and t + 6 give the same reference
+        for t in [0.0, 1.5, 2.0, 2.9] {
+            let x = once.x_ref(t);
+            assert!((looped.x_ref(t) - x).norm() < 1e-12);
+            assert!((looped.x_ref(6.0 - t) - x).norm() < 1e-12);
+            assert!((looped.x_ref(t + 6.0) - x).norm() < 1e-12);
+        }
+        // once holds the end, the loop comes back to the start
+        assert!((once.x_ref(6.0)[0] - 0.1).abs() < 1e-12);
+        assert!(looped.x_ref(6.0).norm() < 1e-12);
     }
 }

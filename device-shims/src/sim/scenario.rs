@@ -3,7 +3,9 @@
 //! `[scenario] file = "path"` (relative to the deployment file), plus the operator impedance
 //! from the device's `[device.params.operator]`.
 
-use super::operator::{OperatorParams, ScriptConfig};
+use super::haptic::{HapticInfo, HapticModel, SimHaptic};
+use super::operator::{OperatorParams, Script, ScriptConfig};
+use nalgebra::SVector;
 use serde::Deserialize;
 use std::path::Path;
 use tandem_runtime::config::ConfigError;
@@ -26,48 +28,11 @@ impl SimDeviceParams {
 /// Reads the script for `task` (`primary`/`secondary`) from the scenario table. `None` if the
 /// scenario has no script for it (the operator then holds the device still).
 pub fn script_for_task(
-    scenario: &toml::Table,
+    dep: &tandem_runtime::DeploymentConfig,
     task: &str,
     deployment_dir: &Path,
 ) -> Result<Option<(ScriptConfig, String)>, ConfigError> {
-    let (table, prefix) = match scenario.get("file") {
-        Some(toml::Value::String(f)) => {
-            let path = deployment_dir.join(f);
-            let text = std::fs::read_to_string(&path).map_err(|e| {
-                ConfigError::new(
-                    "scenario.file",
-                    path.display().to_string(),
-                    format!("cannot read: {e}"),
-                )
-            })?;
-            let t: toml::Table = toml::from_str(&text).map_err(|e| {
-                ConfigError::new(
-                    format!("scenario.file {}", path.display()),
-                    "",
-                    e.message().to_string(),
-                )
-            })?;
-            let inner = match t.get("scenario") {
-                Some(toml::Value::Table(s)) => s.clone(),
-                _ => {
-                    return Err(ConfigError::new(
-                        "scenario.file",
-                        path.display().to_string(),
-                        "a TOML file with a [scenario] table",
-                    ))
-                }
-            };
-            (inner, format!("{}: scenario", path.display()))
-        }
-        Some(v) => {
-            return Err(ConfigError::new(
-                "scenario.file",
-                v.to_string(),
-                "a path string",
-            ))
-        }
-        None => (scenario.clone(), "scenario".to_string()),
-    };
+    let (table, prefix) = dep.resolved_scenario(deployment_dir)?;
     match table.get(task) {
         None => Ok(None),
         Some(toml::Value::Table(t)) => {
@@ -86,4 +51,36 @@ pub fn script_for_task(
             "a table (a script)",
         )),
     }
+}
+
+/// The simulated device (with its scripted operator) of `dev`, the deployment's device number
+/// `index`: operator parameters from `dev.params`, the script of its task from the scenario
+/// (a still-holding operator if the scenario has none).
+pub fn sim_device<M: HapticModel<N>, const N: usize>(
+    model: M,
+    info: HapticInfo,
+    guess: [f64; N],
+    dep: &tandem_runtime::DeploymentConfig,
+    dev: &tandem_runtime::config::DeviceConfig,
+    index: usize,
+    dir: &Path,
+) -> Result<SimHaptic<M, N>, String> {
+    let params = SimDeviceParams::from_table(&dev.params, &format!("device[{index}].params"))
+        .map_err(|e| e.to_string())?;
+    let script = match script_for_task(dep, &dev.task, dir).map_err(|e| e.to_string())? {
+        Some((c, path)) => Script::<N>::from_config(&c, &path).map_err(|e| e.to_string())?,
+        None => {
+            let guess_q = SVector::<f64, N>::from_column_slice(&guess);
+            let home = model.fk(&guess_q).map_err(|e| e.to_string())?;
+            Script::hold(home, home)
+        }
+    };
+    SimHaptic::new(
+        model,
+        &params.operator,
+        script,
+        info,
+        SVector::<f64, N>::from_column_slice(&guess),
+    )
+    .map_err(|e| format!("device[{index}]: {e}"))
 }

@@ -1,0 +1,137 @@
+//! `tandem up` with `clock = "stepped"`: `up` is the deployment's lockstep coordinator (see
+//! `tandem_runtime::lockstep`). It starts the processes one by one, each only after the previous
+//! one joined (so even what a process publishes while it opens reaches the others in a fixed
+//! way), then drives every process through the ticks of the run as fast as they go, and stops
+//! them with the clock. A process that exits, dies or stalls fails the run with its name.
+
+use serde::Serialize;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+use tandem_runtime::config::ClockMode;
+use tandem_runtime::lockstep::{Coordinator, Supervision};
+use tandem_runtime::DeploymentConfig;
+
+/// How long a process may take to start and join.
+pub const JOIN_TIMEOUT: Duration = Duration::from_secs(60);
+/// How long one phase of one tick may take before the run fails as stalled.
+pub const ACK_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// The stepped run in `up`'s report.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct LockstepReport {
+    /// Ticks every process finished.
+    pub ticks: u64,
+    /// Simulated time of those ticks, s.
+    pub simulated_s: f64,
+    /// Wall time from the first tick to the stop, s.
+    pub wall_s: f64,
+    /// Simulated seconds per wall second.
+    pub speedup: f64,
+    /// Stopped before its duration (Ctrl-C, SIGTERM).
+    pub stopped_early: bool,
+    /// Why the run failed (naming the process), if it did.
+    pub error: Option<String>,
+}
+
+/// The processes `up` starts that follow the stepped clock, in start order (the recorder is not
+/// one: it only listens).
+pub fn participants(dep: &DeploymentConfig) -> Vec<String> {
+    let mut p = vec!["tandem-plant".to_owned()];
+    p.extend(
+        dep.devices
+            .iter()
+            .map(|d| format!("tandem-shim-{}", d.name)),
+    );
+    p.extend(["tandem-relay", "tandemd-remote", "tandemd-local"].map(String::from));
+    p
+}
+
+/// The coordinator of one `up` run.
+pub struct Stepped {
+    coordinator: Coordinator,
+    period_s: f64,
+    rate_hz: f64,
+}
+
+impl Stepped {
+    /// The coordinator of `dep` if it runs on the stepped clock; open it before starting any
+    /// process.
+    pub fn open(dep: &DeploymentConfig) -> Result<Option<Self>, String> {
+        if dep.clock_mode().map_err(|e| format!("config: {e}"))? != ClockMode::Stepped {
+            return Ok(None);
+        }
+        let coordinator =
+            Coordinator::open(&dep.name, &participants(dep), dep.period_ns(), ACK_TIMEOUT)
+                .map_err(|e| e.to_string())?;
+        Ok(Some(Self {
+            coordinator,
+            period_s: dep.period_ns() as f64 * 1e-9,
+            rate_hz: dep.rate_hz,
+        }))
+    }
+
+    /// True for the processes that follow the clock.
+    pub fn is_participant(&self, process: &str) -> bool {
+        self.coordinator.is_participant(process)
+    }
+
+    /// Waits until `process` (just started) joined; `exited` names a process that exited
+    /// meanwhile.
+    pub fn joined(
+        &mut self,
+        process: &str,
+        exited: &mut dyn FnMut() -> Option<String>,
+    ) -> Result<(), String> {
+        let mut supervise = || match exited() {
+            Some(why) => Supervision::Fail(why),
+            None => Supervision::Continue,
+        };
+        self.coordinator
+            .wait_for_participant(process, JOIN_TIMEOUT, &mut supervise)
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    }
+
+    /// Runs `duration_s` of simulated time (`None`: until `stop`), then stops every process.
+    pub fn run(
+        &mut self,
+        duration_s: Option<f64>,
+        stop: &AtomicBool,
+        exited: &mut dyn FnMut() -> Option<String>,
+    ) -> LockstepReport {
+        let ticks = duration_s.map(|d| (d * self.rate_hz).round() as u64);
+        let mut supervise = || {
+            if stop.load(Ordering::Relaxed) {
+                return Supervision::Stop;
+            }
+            match exited() {
+                Some(why) => Supervision::Fail(why),
+                None => Supervision::Continue,
+            }
+        };
+        let t0 = Instant::now();
+        let r = self.coordinator.run(ticks, &mut supervise);
+        let wall_s = t0.elapsed().as_secs_f64();
+        let done = self.coordinator.tick;
+        let simulated_s = done as f64 * self.period_s;
+        let (stopped_early, error) = match r {
+            Ok(end) => (end.stopped_early, None),
+            Err(e) => {
+                tracing::error!("{e}; stopping the deployment");
+                (false, Some(e.to_string()))
+            }
+        };
+        LockstepReport {
+            ticks: done,
+            simulated_s,
+            wall_s,
+            speedup: if wall_s > 0.0 {
+                simulated_s / wall_s
+            } else {
+                0.0
+            },
+            stopped_early,
+            error,
+        }
+    }
+}

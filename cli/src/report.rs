@@ -1,0 +1,778 @@
+//! `tandem report RUN.mcap [--out DIR] [--json]`: the paper's figures (seed 000, Sec. VI) as
+//! PNGs and a Table III-style table, for what the recording contains.
+//!
+//! Signals (all from the recording; time = sender stamp):
+//! - x_lo, f_h: `teleop/t1/tx` (what the operator site sends, before the delay): channel 0 =
+//!   x̃_1lo, f̃_1h; channel 1 = x̃_2lo.
+//! - x_re, f_ee: `teleop/t2/tx`: channel 0 = x̃_ee, x̃̇_ee, f̃_ee; channel 1 = x̃_mp, x̃̇_mp.
+//! - EE / MP trajectories, door angle, collisions: `plant/truth`.
+//! - H = det(J_ma J_maᵀ): from the arm joints of `plant/state` (tandem_model).
+//! - k_p, k_f: the gain profile named in the recorded deployment.
+//!
+//! Table III's indicators (Sec. VI-C): χ_p = max ‖k_p x_lo − x_re‖ / ‖ẋ_re‖ (s) and
+//! χ_f = max ‖k_f1 f_1h − f_ee‖ / ‖ẋ_ee‖ (N·s/m). The paper leaves the denominator's zero
+//! crossings open; here the max runs over samples with ‖ẋ_re‖ ≥ [`CHI_MIN_SPEED`], so a robot
+//! at rest does not make the ratio infinite. Execution time: from the first operator motion
+//! (‖x_lo − x_lo(0)‖ > 1 mm) to the first time the door reaches 95 % of its largest angle.
+
+mod plot;
+mod series;
+
+use plot::{Line, Panel, COLORS};
+use serde::Serialize;
+use serde_json::Value;
+use series::{max_rms, median, norm, number, numbers, Series};
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+use tandem_recorder::read::{is_topic, scan, Contents, Message};
+use tandem_recorder::ChannelStats;
+
+/// Speed below which a sample does not enter χ_p / χ_f, m/s.
+pub const CHI_MIN_SPEED: f64 = 0.01;
+/// Door angle above which the door counts as moved, rad (1°).
+const DOOR_MOVED_RAD: f64 = 0.0175;
+
+/// Tracking figures of one task (a Table III row).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct TaskRow {
+    pub task: String,
+    pub position_error_max_mm: f64,
+    pub position_error_rms_mm: f64,
+    /// Primary task only.
+    pub force_error_max_n: Option<f64>,
+    pub force_error_rms_n: Option<f64>,
+    pub chi_p_s: Option<f64>,
+    pub chi_f_ns_per_m: Option<f64>,
+    /// Samples compared.
+    pub samples: usize,
+}
+
+/// The Table III-style summary.
+#[derive(Debug, Clone, Serialize, PartialEq, Default)]
+pub struct Table {
+    pub primary: Option<TaskRow>,
+    pub secondary: Option<TaskRow>,
+    pub execution_time_s: Option<f64>,
+    pub mean_h: Option<f64>,
+    pub collisions: Option<u64>,
+    pub door_angle_deg: Option<f64>,
+}
+
+/// Recorded vs expected samples of one channel.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct ChannelRow {
+    pub topic: String,
+    pub recorded: u64,
+    /// What the publishers sent while recorded (sequence span), if known.
+    pub expected: u64,
+    /// Nominal rate × sender-stamp span + 1 (0 for sporadic channels).
+    pub expected_at_rate: u64,
+    pub ratio: f64,
+    pub queue_drops: u64,
+    pub seq_gaps: u64,
+}
+
+/// Measured delay of one relayed direction (release − sender stamp on `teleop/tN/rx`).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct DelayRow {
+    pub direction: String,
+    pub configured_ms: Option<f64>,
+    pub measured_p50_ms: f64,
+    pub samples: usize,
+}
+
+/// What `tandem report` produces.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    pub file: String,
+    pub deployment: String,
+    pub out_dir: String,
+    pub duration_s: f64,
+    pub plots: Vec<String>,
+    pub table: Table,
+    pub delays: Vec<DelayRow>,
+    pub channels: Vec<ChannelRow>,
+    /// Queue overflows of the recorder, summed over channels.
+    pub queue_drops: u64,
+    /// What could not be computed, and why.
+    pub notes: Vec<String>,
+}
+
+/// Position/force scalings of the run's gain profile.
+#[derive(Debug, Clone, Default)]
+struct Scales {
+    k_p1: Vec<f64>,
+    k_f1: Vec<f64>,
+    k_p2: Vec<f64>,
+}
+
+fn scales(rec: &Contents, notes: &mut Vec<String>) -> Scales {
+    let fallback = Scales {
+        k_p1: vec![1.0; 3],
+        k_f1: vec![1.0; 3],
+        k_p2: vec![1.0; 2],
+    };
+    let profile = rec
+        .deployment
+        .get("toml")
+        .and_then(|t| t.parse::<toml::Table>().ok())
+        .and_then(|t| {
+            t.get("controller")?
+                .get("profile")?
+                .as_str()
+                .map(str::to_owned)
+        })
+        .unwrap_or_else(|| "stable".into());
+    use tandem_daemon::gains::Gains;
+    let gains = if tandem_daemon::gains::PROFILE_NAMES.contains(&profile.as_str()) {
+        Gains::from_profile_name(&profile)
+    } else {
+        let dir = rec.deployment.get("dir").cloned().unwrap_or_default();
+        Gains::from_path(&Path::new(&dir).join(&profile))
+    };
+    let g = match gains {
+        Ok(g) => g,
+        Err(e) => {
+            notes.push(format!(
+                "gain profile {profile:?}: {e}; k_p = k_f = 1 assumed"
+            ));
+            return fallback;
+        }
+    };
+    let v3 = |a: &tandem_daemon::gains::AxisGain| {
+        a.to_svector::<3>("k")
+            .map(|v| v.as_slice().to_vec())
+            .unwrap_or(vec![1.0; 3])
+    };
+    let v2 = |a: &tandem_daemon::gains::AxisGain| {
+        a.to_svector::<2>("k")
+            .map(|v| v.as_slice().to_vec())
+            .unwrap_or(vec![1.0; 2])
+    };
+    Scales {
+        k_p1: g
+            .primary
+            .as_ref()
+            .map_or(fallback.k_p1.clone(), |p| v3(&p.k_p)),
+        k_f1: g
+            .primary
+            .as_ref()
+            .map_or(fallback.k_f1.clone(), |p| v3(&p.k_f)),
+        k_p2: g.secondary.as_ref().map_or(fallback.k_p2, |p| v2(&p.k_p)),
+    }
+}
+
+/// Compares `reference` (held) with `actual` at every sample of `actual`, over samples where
+/// both have `dim` components: the error norms and the χ ratios against `speed` (held).
+struct Comparison {
+    t: Vec<f64>,
+    err: Vec<f64>,
+    chi: Vec<f64>,
+}
+
+fn compare(reference: &Series, actual: &Series, speed: &Series, dim: usize) -> Comparison {
+    let (mut ts, mut err, mut chi) = (Vec::new(), Vec::new(), Vec::new());
+    for (t, a) in actual.t.iter().zip(&actual.v) {
+        let Some(r) = reference.at(*t) else { continue };
+        if r.len() < dim || a.len() < dim {
+            continue;
+        }
+        let d: Vec<f64> = (0..dim).map(|i| r[i] - a[i]).collect();
+        let e = norm(&d);
+        ts.push(*t);
+        err.push(e);
+        if let Some(v) = speed.at(*t) {
+            let s = norm(&v[..dim.min(v.len())]);
+            if s >= CHI_MIN_SPEED {
+                chi.push(e / s);
+            }
+        }
+    }
+    Comparison { t: ts, err, chi }
+}
+
+fn axis_lines(
+    name: &str,
+    reference: &Series,
+    actual: &Series,
+    axes: &[&str],
+    ref_label: &str,
+    act_label: &str,
+    unit: &str,
+) -> Vec<Panel> {
+    axes.iter()
+        .enumerate()
+        .map(|(i, ax)| Panel {
+            title: format!("{name}: {ax}"),
+            y_label: format!("{ax} ({unit})"),
+            lines: vec![
+                Line {
+                    label: ref_label.into(),
+                    t: reference.t.clone(),
+                    y: reference.component(i),
+                    color: COLORS[1],
+                    dashed: true,
+                },
+                Line {
+                    label: act_label.into(),
+                    t: actual.t.clone(),
+                    y: actual.component(i),
+                    color: COLORS[0],
+                    dashed: false,
+                },
+            ],
+        })
+        .collect()
+}
+
+fn lines_of(s: &Series, labels: &[&str], scale: f64) -> Vec<Line> {
+    labels
+        .iter()
+        .enumerate()
+        .map(|(i, l)| Line {
+            label: (*l).into(),
+            t: s.t.clone(),
+            y: s.component(i).iter().map(|x| x * scale).collect(),
+            color: COLORS[i % COLORS.len()],
+            dashed: false,
+        })
+        .collect()
+}
+
+/// H of the arm joints `q[4..11]` of a WMM joint state.
+fn manipulability(w: &tandem_model::Wmm, q: &[f64]) -> Option<f64> {
+    use nalgebra::SVector;
+    if q.len() < 11 || !q.iter().all(|x| x.is_finite()) {
+        return None;
+    }
+    let fr = w
+        .arm
+        .frames(&SVector::<f64, 7>::from_column_slice(&q[4..11]));
+    Some(tandem_model::manip::manipulability(
+        &w.arm.position_jacobian(&fr),
+    ))
+}
+
+fn channel_rows(rec: &Contents) -> Vec<ChannelRow> {
+    let stats: Vec<ChannelStats> = rec.recorder.clone().unwrap_or_default();
+    rec.counts
+        .iter()
+        .map(|(topic, &recorded)| {
+            let st = stats.iter().find(|s| &s.topic == topic);
+            let span = st.map_or(0.0, |s| {
+                s.last_stamp_ns.saturating_sub(s.first_stamp_ns) as f64 * 1e-9
+            });
+            let rate = st.map_or(0.0, |s| s.rate_hz);
+            let expected_at_rate = if rate > 0.0 && recorded > 0 {
+                (span * rate).round() as u64 + 1
+            } else {
+                0
+            };
+            let expected = st.map_or(recorded, |s| s.expected);
+            ChannelRow {
+                topic: topic.clone(),
+                recorded,
+                expected,
+                expected_at_rate,
+                ratio: if expected == 0 {
+                    1.0
+                } else {
+                    recorded as f64 / expected as f64
+                },
+                queue_drops: st.map_or(0, |s| s.queue_drops),
+                seq_gaps: st.map_or(0, |s| s.seq_gaps),
+            }
+        })
+        .collect()
+}
+
+fn configured_delay(rec: &Contents, dir: &str) -> Option<f64> {
+    let t: toml::Table = rec.deployment.get("toml")?.parse().ok()?;
+    let d = t.get("relay")?.get(dir)?;
+    d.get("delay_ms")?
+        .as_float()
+        .or_else(|| d.get("delay_ms")?.as_integer().map(|i| i as f64))
+}
+
+/// The signals the figures and the table use (time: s since the recording's first stamp).
+#[derive(Default)]
+struct Signals {
+    x_1lo: Series,
+    f_1h: Series,
+    x_2lo: Series,
+    x_ee: Series,
+    xd_ee: Series,
+    f_ee: Series,
+    x_mp: Series,
+    xd_mp: Series,
+    x_1lo_rx: Series,
+    ee_true: Series,
+    mp_true: Series,
+    door: Series,
+    contact: Series,
+    h: Series,
+    /// Release − sender stamp on `teleop/t1/rx`, `teleop/t2/rx`, ms.
+    delay_t1: Series,
+    delay_t2: Series,
+    collisions: Option<u64>,
+}
+
+const TOPICS: [&str; 6] = [
+    "teleop/t1/tx",
+    "teleop/t2/tx",
+    "teleop/t1/rx",
+    "teleop/t2/rx",
+    "plant/truth",
+    "plant/state",
+];
+
+fn push(s: &mut Series, t: f64, v: Option<Vec<f64>>) {
+    if let Some(v) = v {
+        s.t.push(t);
+        s.v.push(v);
+    }
+}
+
+impl Signals {
+    fn add(&mut self, topic: &str, m: &Message, wmm: &tandem_model::Wmm) {
+        let t = m.log_time as f64 * 1e-9;
+        let v = &m.value;
+        let ch = |c: usize, f: &str| numbers(v, &format!("/channels/{c}/{f}"));
+        let delay = vec![m.publish_time.saturating_sub(m.log_time) as f64 * 1e-6];
+        if is_topic(topic, "teleop/t1/tx") {
+            push(&mut self.x_1lo, t, ch(0, "x"));
+            push(&mut self.f_1h, t, ch(0, "f"));
+            push(&mut self.x_2lo, t, ch(1, "x"));
+        } else if is_topic(topic, "teleop/t2/tx") {
+            push(&mut self.x_ee, t, ch(0, "x"));
+            push(&mut self.xd_ee, t, ch(0, "xd"));
+            push(&mut self.f_ee, t, ch(0, "f"));
+            push(&mut self.x_mp, t, ch(1, "x"));
+            push(&mut self.xd_mp, t, ch(1, "xd"));
+        } else if is_topic(topic, "teleop/t1/rx") {
+            // plotted at its arrival
+            push(&mut self.x_1lo_rx, m.publish_time as f64 * 1e-9, ch(0, "x"));
+            push(&mut self.delay_t1, t, Some(delay));
+        } else if is_topic(topic, "teleop/t2/rx") {
+            push(&mut self.delay_t2, t, Some(delay));
+        } else if is_topic(topic, "plant/truth") {
+            push(&mut self.ee_true, t, numbers(v, "/x_ee"));
+            push(&mut self.mp_true, t, numbers(v, "/mp_pose"));
+            push(&mut self.door, t, number(v, "/door_angle").map(|a| vec![a]));
+            push(&mut self.contact, t, numbers(v, "/contact_force"));
+            self.collisions = v.pointer("/collisions").and_then(Value::as_u64);
+        } else if is_topic(topic, "plant/state") {
+            let h = numbers(v, "/q").and_then(|q| manipulability(wmm, &q));
+            push(&mut self.h, t, h.map(|h| vec![h]));
+        }
+    }
+
+    /// Shifts every time base so `t0` (s) becomes 0 and applies the scalings.
+    fn finish(mut self, t0: f64, k: &Scales) -> Self {
+        for s in [
+            &mut self.x_1lo,
+            &mut self.f_1h,
+            &mut self.x_2lo,
+            &mut self.x_ee,
+            &mut self.xd_ee,
+            &mut self.f_ee,
+            &mut self.x_mp,
+            &mut self.xd_mp,
+            &mut self.x_1lo_rx,
+            &mut self.ee_true,
+            &mut self.mp_true,
+            &mut self.door,
+            &mut self.contact,
+            &mut self.h,
+            &mut self.delay_t1,
+            &mut self.delay_t2,
+        ] {
+            s.t.iter_mut().for_each(|t| *t -= t0);
+        }
+        self.x_1lo = self.x_1lo.scaled(&k.k_p1);
+        self.x_1lo_rx = self.x_1lo_rx.scaled(&k.k_p1);
+        self.f_1h = self.f_1h.scaled(&k.k_f1);
+        self.x_2lo = self.x_2lo.scaled(&k.k_p2);
+        self
+    }
+}
+
+/// Reads the recording `file` and writes its report's PNGs into `out_dir`.
+pub fn report_file(file: &Path, out_dir: &Path) -> Result<Report, String> {
+    let bytes = tandem_recorder::read::read_file(file)?;
+    let wmm = tandem_model::Wmm::default();
+    let mut sig = Signals::default();
+    let rec = scan(
+        &bytes,
+        |t| TOPICS.iter().any(|tail| is_topic(t, tail)),
+        |topic, m| sig.add(topic, &m, &wmm),
+    )
+    .map_err(|e| format!("{}: {e}", file.display()))?;
+    report(&rec, sig, &file.display().to_string(), out_dir)
+}
+
+fn report(rec: &Contents, sig: Signals, file: &str, out_dir: &Path) -> Result<Report, String> {
+    std::fs::create_dir_all(out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
+    let mut notes = Vec::new();
+    let k = scales(rec, &mut notes);
+    let duration_s = rec.span_s();
+    let Signals {
+        x_1lo,
+        f_1h,
+        x_2lo,
+        x_ee,
+        xd_ee,
+        f_ee,
+        x_mp,
+        xd_mp,
+        x_1lo_rx,
+        ee_true,
+        mp_true,
+        door,
+        contact,
+        h,
+        delay_t1: d1,
+        delay_t2: d2,
+        collisions,
+    } = sig.finish(rec.first_ns as f64 * 1e-9, &k);
+
+    let mut table = Table::default();
+    let mut plots = Vec::new();
+    let mut draw = |name: &str, title: &str, panels: Vec<Panel>| -> Result<(), String> {
+        let path = out_dir.join(name);
+        plot::figure(&path, title, &panels)?;
+        plots.push(path.display().to_string());
+        Ok(())
+    };
+
+    // Figs. 8 / 10: primary position and force tracking
+    if !x_1lo.is_empty() && !x_ee.is_empty() {
+        let Comparison { err, chi, .. } = compare(&x_1lo, &x_ee, &xd_ee, 3);
+        let (fe, chi_f) = if !f_1h.is_empty() && !f_ee.is_empty() {
+            let c = compare(&f_1h, &f_ee, &xd_ee, 3);
+            (c.err, c.chi)
+        } else {
+            (Vec::new(), Vec::new())
+        };
+        if let Some((max, rms)) = max_rms(&err) {
+            table.primary = Some(TaskRow {
+                task: "primary (EE)".into(),
+                position_error_max_mm: max * 1e3,
+                position_error_rms_mm: rms * 1e3,
+                force_error_max_n: max_rms(&fe).map(|m| m.0),
+                force_error_rms_n: max_rms(&fe).map(|m| m.1),
+                chi_p_s: max_rms(&chi).map(|m| m.0),
+                chi_f_ns_per_m: max_rms(&chi_f).map(|m| m.0),
+                samples: err.len(),
+            });
+        }
+        draw(
+            "fig8_primary_tracking.png",
+            "Primary task: k_p1 x_1lo vs x_ee (Fig. 8)",
+            axis_lines(
+                "EE",
+                &x_1lo,
+                &x_ee,
+                &["x", "y", "z"],
+                "k_p1 x_1lo",
+                "x_ee",
+                "m",
+            ),
+        )?;
+        if !f_1h.is_empty() && !f_ee.is_empty() {
+            draw(
+                "fig10_forces.png",
+                "Forces: k_f1 f_1h vs f_ee (Figs. 10/12)",
+                axis_lines(
+                    "force",
+                    &f_1h,
+                    &f_ee,
+                    &["x", "y", "z"],
+                    "k_f1 f_1h",
+                    "f_ee",
+                    "N",
+                ),
+            )?;
+        }
+    } else {
+        notes.push("no teleoperation packets: no primary tracking, forces".into());
+    }
+    // Fig. 9: secondary
+    if !x_2lo.is_empty() && !x_mp.is_empty() {
+        let Comparison { err, chi, .. } = compare(&x_2lo, &x_mp, &xd_mp, 2);
+        if let Some((max, rms)) = max_rms(&err) {
+            table.secondary = Some(TaskRow {
+                task: "secondary (MP)".into(),
+                position_error_max_mm: max * 1e3,
+                position_error_rms_mm: rms * 1e3,
+                force_error_max_n: None,
+                force_error_rms_n: None,
+                chi_p_s: max_rms(&chi).map(|m| m.0),
+                chi_f_ns_per_m: None,
+                samples: err.len(),
+            });
+        }
+        draw(
+            "fig9_secondary_tracking.png",
+            "Secondary task: k_p2 x_2lo vs x_mp (Fig. 9)",
+            axis_lines("MP", &x_2lo, &x_mp, &["x", "y"], "k_p2 x_2lo", "x_mp", "m"),
+        )?;
+    }
+    // Figs. 3/5/6: EE and MP trajectories
+    if !ee_true.is_empty() {
+        let mut panels = vec![
+            Panel {
+                title: "EE position (ground truth)".into(),
+                y_label: "m".into(),
+                lines: lines_of(&ee_true, &["x_ee", "y_ee", "z_ee"], 1.0),
+            },
+            Panel {
+                title: "MP pose (ground truth)".into(),
+                y_label: "m, rad".into(),
+                lines: lines_of(&mp_true, &["x_mp", "y_mp", "phi_mp"], 1.0),
+            },
+        ];
+        if !x_1lo.is_empty() {
+            let c = compare(&x_1lo, &x_ee, &xd_ee, 3);
+            panels.push(Panel {
+                title: "EE tracking error ‖k_p1 x_1lo − x_ee‖".into(),
+                y_label: "mm".into(),
+                lines: vec![Line {
+                    label: "‖e_ee‖".into(),
+                    t: c.t,
+                    y: c.err.iter().map(|e| e * 1e3).collect(),
+                    color: COLORS[1],
+                    dashed: false,
+                }],
+            });
+        }
+        draw(
+            "fig3_trajectories.png",
+            "EE and MP trajectories (Figs. 3/5/6)",
+            panels,
+        )?;
+    } else {
+        notes.push("no plant/truth: no trajectories, door, collisions".into());
+    }
+    // Figs. 4/7: manipulability
+    if !h.is_empty() {
+        let hs = h.component(0);
+        table.mean_h = Some(hs.iter().sum::<f64>() / hs.len() as f64);
+        draw(
+            "fig4_manipulability.png",
+            "Manipulability H = det(J_ma J_maᵀ) (Figs. 4/7)",
+            vec![Panel {
+                title: "H".into(),
+                y_label: "H".into(),
+                lines: lines_of(&h, &["H"], 1.0),
+            }],
+        )?;
+    }
+    // door, contact force, collisions
+    if !door.is_empty() {
+        let angles = door.component(0);
+        let max = angles.iter().copied().fold(0.0f64, f64::max);
+        table.door_angle_deg = Some(max.to_degrees());
+        table.collisions = collisions;
+        if max > DOOR_MOVED_RAD {
+            let t_open = door
+                .t
+                .iter()
+                .zip(&angles)
+                .find(|(_, a)| **a >= 0.95 * max)
+                .map(|(t, _)| *t);
+            let start = x_1lo.v.first().and_then(|x0| {
+                x_1lo
+                    .t
+                    .iter()
+                    .zip(&x_1lo.v)
+                    .find(|(_, x)| {
+                        let d: Vec<f64> = x.iter().zip(x0).map(|(a, b)| a - b).collect();
+                        norm(&d) > 1e-3
+                    })
+                    .map(|(t, _)| *t)
+            });
+            table.execution_time_s = t_open.map(|t| t - start.unwrap_or(0.0));
+        }
+        let mut panels = vec![Panel {
+            title: "Door angle".into(),
+            y_label: "deg".into(),
+            lines: lines_of(&door, &["door angle"], 1f64.to_degrees()),
+        }];
+        if !contact.is_empty() {
+            panels.push(Panel {
+                title: "EE contact force (ground truth)".into(),
+                y_label: "N".into(),
+                lines: lines_of(&contact, &["f_x", "f_y", "f_z"], 1.0),
+            });
+        }
+        draw("door.png", "Door opening", panels)?;
+    }
+    // Fig. 11: tracking under delay
+    let mut delays = Vec::new();
+    for (dir, d) in [("t1", &d1), ("t2", &d2)] {
+        if d.is_empty() {
+            continue;
+        }
+        delays.push(DelayRow {
+            direction: dir.into(),
+            configured_ms: configured_delay(rec, dir),
+            measured_p50_ms: median(&mut d.component(0)),
+            samples: d.t.len(),
+        });
+    }
+    if delays.iter().any(|d| d.configured_ms.unwrap_or(0.0) > 0.0) && !x_1lo_rx.is_empty() {
+        let mut panels = vec![Panel {
+            title: "EE x: sent, received at the robot site, x_ee".into(),
+            y_label: "m".into(),
+            lines: vec![
+                Line {
+                    label: "k_p1 x_1lo (sent)".into(),
+                    t: x_1lo.t.clone(),
+                    y: x_1lo.component(0),
+                    color: COLORS[1],
+                    dashed: true,
+                },
+                Line {
+                    label: "k_p1 x_1lo (received, T1)".into(),
+                    t: x_1lo_rx.t.clone(),
+                    y: x_1lo_rx.component(0),
+                    color: COLORS[2],
+                    dashed: false,
+                },
+                Line {
+                    label: "x_ee".into(),
+                    t: x_ee.t.clone(),
+                    y: x_ee.component(0),
+                    color: COLORS[0],
+                    dashed: false,
+                },
+            ],
+        }];
+        panels.push(Panel {
+            title: "Measured delay (release − sender stamp)".into(),
+            y_label: "ms".into(),
+            lines: vec![
+                Line {
+                    label: "T1".into(),
+                    t: d1.t.clone(),
+                    y: d1.component(0),
+                    color: COLORS[3],
+                    dashed: false,
+                },
+                Line {
+                    label: "T2".into(),
+                    t: d2.t.clone(),
+                    y: d2.component(0),
+                    color: COLORS[4],
+                    dashed: false,
+                },
+            ],
+        });
+        draw(
+            "fig11_delay_tracking.png",
+            "Tracking under delay (Fig. 11)",
+            panels,
+        )?;
+    }
+    let channels = channel_rows(rec);
+    let queue_drops = channels.iter().map(|c| c.queue_drops).sum();
+    if rec.recorder.is_none() {
+        notes.push("the recorder's final counts are missing (unfinished file)".into());
+    }
+    if let Some(t) = &rec.truncated {
+        notes.push(format!("file ends early: {t}"));
+    }
+    Ok(Report {
+        file: file.to_owned(),
+        deployment: rec.deployment.get("name").cloned().unwrap_or_default(),
+        out_dir: out_dir.display().to_string(),
+        duration_s,
+        plots,
+        table,
+        delays,
+        channels,
+        queue_drops,
+        notes,
+    })
+}
+
+/// Default output directory: `<file stem>-report` next to the file.
+pub fn default_out_dir(file: &Path) -> PathBuf {
+    let stem = file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "run".into());
+    file.with_file_name(format!("{stem}-report"))
+}
+
+fn opt(v: Option<f64>, prec: usize) -> String {
+    v.map_or("-".into(), |x| format!("{x:.prec$}"))
+}
+
+/// Human-readable report.
+pub fn render(r: &Report) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "report of {} (deployment {}, {:.1} s)",
+        r.file, r.deployment, r.duration_s
+    );
+    let _ = writeln!(
+        s,
+        "\n{:<16} {:>10} {:>10} {:>10} {:>10} {:>8} {:>11}",
+        "task", "pos max mm", "pos RMS mm", "f max N", "f RMS N", "χ_p s", "χ_f N·s/m"
+    );
+    for row in [&r.table.primary, &r.table.secondary].into_iter().flatten() {
+        let _ = writeln!(
+            s,
+            "{:<16} {:>10.2} {:>10.2} {:>10} {:>10} {:>8} {:>11}",
+            row.task,
+            row.position_error_max_mm,
+            row.position_error_rms_mm,
+            opt(row.force_error_max_n, 2),
+            opt(row.force_error_rms_n, 2),
+            opt(row.chi_p_s, 3),
+            opt(row.chi_f_ns_per_m, 2)
+        );
+    }
+    let t = &r.table;
+    let _ = writeln!(
+        s,
+        "execution time {} s, mean H {}, MP–obstacle collisions {}, door angle {} deg",
+        opt(t.execution_time_s, 1),
+        opt(t.mean_h, 4),
+        t.collisions.map_or("-".into(), |c| c.to_string()),
+        opt(t.door_angle_deg, 1)
+    );
+    for d in &r.delays {
+        let _ = writeln!(
+            s,
+            "delay {}: configured {} ms, measured median {:.1} ms ({} samples)",
+            d.direction,
+            opt(d.configured_ms, 1),
+            d.measured_p50_ms,
+            d.samples
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\n{:<48} {:>9} {:>9} {:>9} {:>7} {:>6} {:>6}",
+        "channel", "recorded", "expected", "at rate", "ratio", "drops", "gaps"
+    );
+    for c in &r.channels {
+        let _ = writeln!(
+            s,
+            "{:<48} {:>9} {:>9} {:>9} {:>7.4} {:>6} {:>6}",
+            c.topic, c.recorded, c.expected, c.expected_at_rate, c.ratio, c.queue_drops, c.seq_gaps
+        );
+    }
+    let _ = writeln!(s, "\nplots in {}:", r.out_dir);
+    for p in &r.plots {
+        let _ = writeln!(s, "  {p}");
+    }
+    for n in &r.notes {
+        let _ = writeln!(s, "note: {n}");
+    }
+    s
+}

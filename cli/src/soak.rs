@@ -1,0 +1,695 @@
+//! `tandem soak [CONFIG] --duration 1h [--delay-profile NAME|FILE]`: runs a deployment for a
+//! long time with injected delay, jitter and loss, the operator scripts looping, every channel
+//! recorded, and reports what a long run must not show: crashes, memory growth, lost records.
+//!
+//! The deployment is the given one (or the embedded default) with three changes: the operator
+//! scripts run in a loop (`loop = true`: played forward, then backward along the same path, and
+//! again), the relay takes the delay profile, and the recorder runs (`tandem up --record`).
+//! A progress bar on stderr shows the ETA, cycles, overruns and watchdog trips (from the status
+//! service); every `--checkpoint` seconds a line goes to the log with the same figures and the
+//! RSS of every process (from `/proc`).
+//!
+//! Fails (ok = false) on: a process that crashed or exited early (the `up` run failed), an RSS
+//! growth between the first checkpoint after warm-up and the end beyond
+//! [`RSS_GROWTH_BOUND_KIB`] plus [`RSS_GROWTH_BOUND_FRAC`] × start of any process, a recorder
+//! queue drop, or a recorded channel below [`MIN_RECORDED_RATIO`] of what its publishers sent.
+
+use crate::up::{self, DirectionReport, UpOptions, UpReport};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// Allowed RSS growth of a process over a soak: this much…
+pub const RSS_GROWTH_BOUND_KIB: u64 = 8 * 1024;
+/// …plus this fraction of its RSS at the first checkpoint.
+pub const RSS_GROWTH_BOUND_FRAC: f64 = 0.10;
+/// Recorded / sent below this fails the soak.
+pub const MIN_RECORDED_RATIO: f64 = 0.99;
+/// Seconds after start before the RSS baseline is taken (allocation warm-up, shm mapping).
+pub const WARMUP_S: f64 = 5.0;
+
+/// The named delay profiles (`--delay-profile`); a name not listed is read as a TOML file
+/// holding a `[relay]` table.
+pub const DELAY_PROFILES: [&str; 3] = ["jitter-loss", "bursty", "sine"];
+
+/// The `[relay]` table of a named profile.
+fn relay_profile(name: &str) -> Result<toml::Table, String> {
+    let text = match name {
+        // the door-opening delays with ±5 ms normal jitter and 1 % Bernoulli loss
+        "jitter-loss" => {
+            r#"
+            seed = 7
+            [t1]
+            delay_ms = 50.0
+            jitter = { ms = 5.0, distribution = "normal" }
+            loss = { model = "bernoulli", p = 0.01 }
+            [t2]
+            delay_ms = 70.0
+            jitter = { ms = 5.0, distribution = "normal" }
+            loss = { model = "bernoulli", p = 0.01 }
+            "#
+        }
+        // bursty (Gilbert–Elliott) loss, about 2 % on average in bursts of ~10 samples
+        "bursty" => {
+            r#"
+            seed = 7
+            [t1]
+            delay_ms = 50.0
+            jitter = { ms = 2.0 }
+            loss = { model = "gilbert-elliott", p_good_to_bad = 0.002, p_bad_to_good = 0.1 }
+            [t2]
+            delay_ms = 70.0
+            jitter = { ms = 2.0 }
+            loss = { model = "gilbert-elliott", p_good_to_bad = 0.002, p_bad_to_good = 0.1 }
+            "#
+        }
+        // a slowly varying delay, 30–90 ms, with jitter and loss
+        "sine" => {
+            r#"
+            seed = 7
+            [t1]
+            profile = { kind = "sine", mean_ms = 60.0, amplitude_ms = 30.0, period_s = 20.0 }
+            jitter = { ms = 2.0 }
+            loss = { model = "bernoulli", p = 0.005 }
+            [t2]
+            profile = { kind = "sine", mean_ms = 60.0, amplitude_ms = 30.0, period_s = 20.0 }
+            jitter = { ms = 2.0 }
+            loss = { model = "bernoulli", p = 0.005 }
+            "#
+        }
+        path => {
+            let text = std::fs::read_to_string(path).map_err(|e| {
+                format!(
+                    "--delay-profile = {path:?}: one of {DELAY_PROFILES:?} or a TOML file with a [relay] table ({e})"
+                )
+            })?;
+            let t: toml::Table = text
+                .parse()
+                .map_err(|e: toml::de::Error| format!("--delay-profile {path}: {}", e.message()))?;
+            return match t.get("relay") {
+                Some(toml::Value::Table(r)) => Ok(r.clone()),
+                _ => Err(format!("--delay-profile {path}: no [relay] table")),
+            };
+        }
+    };
+    text.parse()
+        .map_err(|e: toml::de::Error| format!("delay profile {name}: {}", e.message()))
+}
+
+/// Options of one soak.
+#[derive(Debug, Clone)]
+pub struct SoakOptions {
+    pub config: Option<PathBuf>,
+    pub duration_s: f64,
+    /// Named profile or file (default `jitter-loss`).
+    pub delay_profile: Option<String>,
+    pub name: Option<String>,
+    pub bin_dir: Option<PathBuf>,
+    /// Where the recording goes.
+    pub out_dir: PathBuf,
+    /// Seconds between checkpoints in the log.
+    pub checkpoint_s: f64,
+    /// Show the progress bar.
+    pub progress: bool,
+}
+
+/// One process over the soak.
+#[derive(Debug, Clone, Serialize)]
+pub struct ProcessSoak {
+    pub name: String,
+    pub exit_code: Option<i32>,
+    pub cycles: u64,
+    pub overruns: u64,
+    pub watchdog_trips: u64,
+    /// Inputs that came back after a watchdog trip.
+    pub recoveries: u64,
+    pub rss_start_kib: Option<u64>,
+    pub rss_end_kib: Option<u64>,
+    pub rss_bound_kib: Option<u64>,
+}
+
+/// Recorded vs sent on one channel.
+#[derive(Debug, Clone, Serialize)]
+pub struct ChannelSoak {
+    pub topic: String,
+    pub recorded: u64,
+    pub expected: u64,
+    pub ratio: f64,
+    pub queue_drops: u64,
+}
+
+/// A checkpoint line.
+#[derive(Debug, Clone, Serialize)]
+pub struct Checkpoint {
+    pub t_s: f64,
+    pub cycles: u64,
+    pub overruns: u64,
+    pub watchdog_trips: u64,
+    pub rss_kib: BTreeMap<String, u64>,
+}
+
+/// Relay accuracy of one direction: measured median vs configured delay.
+#[derive(Debug, Clone, Serialize)]
+pub struct RelayAccuracy {
+    pub direction: String,
+    pub configured_ms: f64,
+    pub measured_p50_ms: f64,
+    pub measured_p99_ms: f64,
+    pub error_ms: f64,
+    pub delivered: u64,
+}
+
+/// What `tandem soak` reports.
+#[derive(Debug, Clone, Serialize)]
+pub struct SoakReport {
+    pub deployment: String,
+    pub delay_profile: String,
+    pub duration_s: f64,
+    pub cycles: u64,
+    pub overruns: u64,
+    pub watchdog_trips: u64,
+    pub recoveries: u64,
+    pub processes: Vec<ProcessSoak>,
+    pub relay: Vec<RelayAccuracy>,
+    pub channels: Vec<ChannelSoak>,
+    pub min_recorded_ratio: f64,
+    pub queue_drops: u64,
+    pub recording: Option<String>,
+    pub checkpoints: Vec<Checkpoint>,
+    /// cyclictest run alongside (as scripts/rt-baseline.sh runs it), when rt-tests is installed.
+    pub cyclictest: Option<serde_json::Value>,
+    pub failures: Vec<String>,
+    pub ok: bool,
+}
+
+/// The deployment a soak runs: scripts inlined and looping, the relay replaced.
+fn soak_deployment(opts: &SoakOptions, dir: &Path) -> Result<toml::Table, String> {
+    let text = match &opts.config {
+        Some(p) => std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?,
+        None => crate::DEFAULT_DEPLOYMENT.to_owned(),
+    };
+    let mut t: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| format!("config: {}", e.message()))?;
+    if let Some(n) = &opts.name {
+        t.insert("name".into(), n.clone().into());
+    }
+    t.insert("duration_s".into(), opts.duration_s.into());
+    let mut scenario = match t.get("scenario") {
+        Some(toml::Value::Table(s)) => s.clone(),
+        _ => toml::Table::new(),
+    };
+    if let Some(toml::Value::String(f)) = scenario.get("file") {
+        let file_text = match &opts.config {
+            Some(_) => std::fs::read_to_string(dir.join(f))
+                .map_err(|e| format!("scenario.file {}: {e}", dir.join(f).display()))?,
+            None => crate::DEFAULT_SCENARIO.to_owned(),
+        };
+        let inner: toml::Table = file_text
+            .parse()
+            .map_err(|e: toml::de::Error| format!("scenario.file: {}", e.message()))?;
+        scenario = match inner.get("scenario") {
+            Some(toml::Value::Table(s)) => s.clone(),
+            _ => return Err(format!("scenario.file {f}: no [scenario] table")),
+        };
+    }
+    for task in ["primary", "secondary"] {
+        if let Some(toml::Value::Table(s)) = scenario.get_mut(task) {
+            s.insert("loop".into(), true.into());
+        }
+    }
+    t.insert("scenario".into(), scenario.into());
+    let profile = opts.delay_profile.as_deref().unwrap_or(DELAY_PROFILES[0]);
+    t.insert("relay".into(), relay_profile(profile)?.into());
+    Ok(t)
+}
+
+/// The tandem children of this process: label (`tandem-shim-phantom`, `tandemd-local`) → pid.
+fn children() -> BTreeMap<String, i32> {
+    let me = std::process::id() as i32;
+    let mut out = BTreeMap::new();
+    let Ok(rd) = std::fs::read_dir("/proc") else {
+        return out;
+    };
+    for e in rd.flatten() {
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<i32>() else {
+            continue;
+        };
+        let Ok(stat) = std::fs::read_to_string(format!("/proc/{pid}/stat")) else {
+            continue;
+        };
+        // pid (comm) state ppid …: comm may hold spaces, so split after the last ')'
+        let ppid = stat
+            .rsplit_once(')')
+            .and_then(|(_, rest)| rest.split_whitespace().nth(1)?.parse::<i32>().ok());
+        if ppid != Some(me) {
+            continue;
+        }
+        let Ok(cmd) = std::fs::read(format!("/proc/{pid}/cmdline")) else {
+            continue;
+        };
+        let args: Vec<String> = cmd
+            .split(|b| *b == 0)
+            .map(|a| String::from_utf8_lossy(a).into_owned())
+            .collect();
+        let base = args
+            .first()
+            .and_then(|a| Path::new(a).file_name())
+            .map(|a| a.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let arg = |k: &str| {
+            args.iter()
+                .position(|a| a == k)
+                .and_then(|i| args.get(i + 1))
+                .cloned()
+        };
+        let label = match (base.as_str(), arg("--device"), arg("--site")) {
+            ("tandem-shim", Some(d), _) => format!("tandem-shim-{d}"),
+            ("tandemd", _, Some(s)) => format!("tandemd-{s}"),
+            _ => base,
+        };
+        out.insert(label, pid);
+    }
+    out
+}
+
+/// Resident set size of `pid`, KiB.
+fn rss_kib(pid: i32) -> Option<u64> {
+    let s = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    s.lines()
+        .find_map(|l| l.strip_prefix("VmRSS:"))?
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()
+}
+
+/// Sums, over every watchdog record (`{trips, recoveries}`) in `v`, the recoveries after a
+/// trip (the first activation counts as a recovery in the record, not here).
+fn recoveries(v: &serde_json::Value) -> u64 {
+    match v {
+        serde_json::Value::Object(o) => {
+            if let (Some(t), Some(r)) = (
+                o.get("trips").and_then(|x| x.as_u64()),
+                o.get("recoveries").and_then(|x| x.as_u64()),
+            ) {
+                return t.min(r.saturating_sub(1));
+            }
+            o.values().map(recoveries).sum()
+        }
+        serde_json::Value::Array(a) => a.iter().map(recoveries).sum(),
+        _ => 0,
+    }
+}
+
+fn accuracy(name: &str, d: &Option<DirectionReport>) -> Option<RelayAccuracy> {
+    let d = d.as_ref()?;
+    Some(RelayAccuracy {
+        direction: name.into(),
+        configured_ms: d.configured_ms,
+        measured_p50_ms: d.measured_p50_ms,
+        measured_p99_ms: d.measured_p99_ms,
+        error_ms: d.measured_p50_ms - d.configured_ms,
+        delivered: d.delivered,
+    })
+}
+
+/// Starts cyclictest alongside the soak when rt-tests is installed, with the invocation of
+/// `scripts/rt-baseline.sh` (one thread, 1 ms interval, memory locked, SCHED_FIFO at the
+/// deployment's priority unless `[rt] mode = "off"`).
+fn start_cyclictest(secs: f64, rt: Option<&toml::Value>) -> Option<std::process::Child> {
+    let found = std::process::Command::new("sh")
+        .args(["-c", "command -v cyclictest"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !found {
+        return None;
+    }
+    let prio = rt
+        .and_then(|r| r.get("priority")?.as_integer())
+        .unwrap_or(80);
+    let off = rt.and_then(|r| r.get("mode")?.as_str()) == Some("off");
+    let mut cmd = std::process::Command::new("cyclictest");
+    cmd.args(["-m", "-t", "1", "-i", "1000", "-q", "-h", "20000"]);
+    if off {
+        cmd.arg("--policy=other");
+    } else {
+        cmd.args(["--policy=fifo", "-p", &prio.to_string()]);
+    }
+    cmd.args(["-D", &format!("{}", secs.round() as u64)])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .ok()
+}
+
+/// cyclictest's `# Min/Avg/Max Latencies:` lines as {min_us, avg_us, max_us}.
+fn cyclictest_summary(out: &str) -> serde_json::Value {
+    let get = |key: &str| {
+        out.lines()
+            .find_map(|l| l.strip_prefix(key))
+            .and_then(|v| v.split_whitespace().next()?.parse::<f64>().ok())
+    };
+    serde_json::json!({
+        "min_us": get("# Min Latencies:"),
+        "avg_us": get("# Avg Latencies:"),
+        "max_us": get("# Max Latencies:"),
+    })
+}
+
+/// Runs the soak; `stop` ends it early.
+pub fn soak(opts: &SoakOptions, stop: Arc<AtomicBool>) -> Result<SoakReport, String> {
+    if !(opts.duration_s.is_finite() && opts.duration_s > 0.0) {
+        return Err(format!(
+            "--duration = {}: a positive duration",
+            opts.duration_s
+        ));
+    }
+    let (dir, temp_dir) = match &opts.config {
+        Some(p) => (
+            p.parent()
+                .map(Path::to_path_buf)
+                .unwrap_or_else(|| PathBuf::from(".")),
+            None,
+        ),
+        None => {
+            let d = std::env::temp_dir().join(format!("tandem-soak-{}", std::process::id()));
+            std::fs::create_dir_all(&d).map_err(|e| format!("{}: {e}", d.display()))?;
+            (d.clone(), Some(d))
+        }
+    };
+    let table = soak_deployment(opts, &dir)?;
+    let name = table
+        .get("name")
+        .and_then(|n| n.as_str())
+        .unwrap_or("soak")
+        .to_owned();
+    let file = dir.join(format!(".tandem-soak-{name}-{}.toml", std::process::id()));
+    let text = toml::to_string(&table).map_err(|e| e.to_string())?;
+    std::fs::write(&file, text).map_err(|e| format!("{}: {e}", file.display()))?;
+    std::fs::create_dir_all(&opts.out_dir)
+        .map_err(|e| format!("{}: {e}", opts.out_dir.display()))?;
+    let record = opts.out_dir.join(format!("{name}-soak.mcap"));
+    let up_opts = UpOptions {
+        config: Some(file.clone()),
+        duration_s: Some(opts.duration_s),
+        name: None,
+        bin_dir: opts.bin_dir.clone(),
+        record: Some(record),
+        clock: None,
+    };
+    let stop_up = Arc::clone(&stop);
+    let runner = std::thread::spawn(move || up::up(&up_opts, &stop_up));
+    let mut cyclictest = start_cyclictest(opts.duration_s, table.get("rt"));
+
+    let bar = if opts.progress {
+        let b = indicatif::ProgressBar::new(opts.duration_s.ceil() as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:30}] {pos}/{len} s, ETA {eta} | {msg}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let t0 = Instant::now();
+    let mut rss_start: BTreeMap<String, u64> = BTreeMap::new();
+    let mut rss_end: BTreeMap<String, u64> = BTreeMap::new();
+    let mut checkpoints = Vec::new();
+    let mut next_checkpoint = opts.checkpoint_s.max(1.0);
+    while !runner.is_finished() {
+        std::thread::sleep(Duration::from_millis(500));
+        let t = t0.elapsed().as_secs_f64();
+        let kids = children();
+        let rss: BTreeMap<String, u64> = kids
+            .iter()
+            .filter_map(|(n, p)| Some((n.clone(), rss_kib(*p)?)))
+            .collect();
+        // the last sample before the stop: processes still inside the run
+        if t < opts.duration_s {
+            for (n, r) in &rss {
+                rss_end.insert(n.clone(), *r);
+                if t >= WARMUP_S.min(opts.duration_s * 0.5) {
+                    rss_start.entry(n.clone()).or_insert(*r);
+                }
+            }
+        }
+        let snap = crate::status::snapshot(&name, Duration::from_millis(200)).unwrap_or_default();
+        let cycles: u64 = snap.iter().map(|p| p.cycles).sum();
+        let overruns: u64 = snap.iter().map(|p| p.overruns).sum();
+        let trips: u64 = snap.iter().map(|p| p.watchdog_trips).sum();
+        bar.set_position(t.min(opts.duration_s) as u64);
+        bar.set_message(format!(
+            "cycles {cycles}, overruns {overruns}, watchdog trips {trips}"
+        ));
+        if t >= next_checkpoint && t < opts.duration_s {
+            next_checkpoint += opts.checkpoint_s.max(1.0);
+            let total: u64 = rss.values().sum();
+            tracing::info!(
+                t_s = format!("{t:.0}"),
+                cycles,
+                overruns,
+                watchdog_trips = trips,
+                rss_total_kib = total,
+                "soak checkpoint"
+            );
+            checkpoints.push(Checkpoint {
+                t_s: t,
+                cycles,
+                overruns,
+                watchdog_trips: trips,
+                rss_kib: rss,
+            });
+        }
+    }
+    bar.finish_and_clear();
+    let result = runner
+        .join()
+        .map_err(|_| "the deployment thread panicked".to_string())?;
+    let _ = std::fs::remove_file(&file);
+    if let Some(d) = temp_dir {
+        let _ = std::fs::remove_dir_all(d);
+    }
+    let report = result?;
+    let cyclictest = cyclictest.take().and_then(|c| {
+        let out = c.wait_with_output().ok()?;
+        Some(cyclictest_summary(&String::from_utf8_lossy(&out.stdout)))
+    });
+    Ok(summarise(
+        opts,
+        &report,
+        &rss_start,
+        &rss_end,
+        checkpoints,
+        cyclictest,
+    ))
+}
+
+fn summarise(
+    opts: &SoakOptions,
+    r: &UpReport,
+    rss_start: &BTreeMap<String, u64>,
+    rss_end: &BTreeMap<String, u64>,
+    checkpoints: Vec<Checkpoint>,
+    cyclictest: Option<serde_json::Value>,
+) -> SoakReport {
+    let mut failures = Vec::new();
+    if !r.ok {
+        failures.push(
+            "the deployment failed (a process crashed, exited early, was killed or left resources)"
+                .into(),
+        );
+    }
+    let processes: Vec<ProcessSoak> = r
+        .processes
+        .iter()
+        .map(|p| {
+            let s = p.summary.as_ref();
+            let start = rss_start.get(&p.name).copied();
+            let end = rss_end.get(&p.name).copied();
+            let bound =
+                start.map(|s| RSS_GROWTH_BOUND_KIB + (s as f64 * RSS_GROWTH_BOUND_FRAC) as u64);
+            if let (Some(a), Some(b), Some(max)) = (start, end, bound) {
+                if b.saturating_sub(a) > max {
+                    failures.push(format!(
+                        "{}: RSS grew from {a} KiB to {b} KiB (bound {max} KiB)",
+                        p.name
+                    ));
+                }
+            }
+            if p.exited_early || p.killed || p.exit_code != Some(0) {
+                failures.push(format!(
+                    "{}: exit code {:?}{}{}",
+                    p.name,
+                    p.exit_code,
+                    if p.exited_early { ", exited early" } else { "" },
+                    if p.killed { ", killed" } else { "" }
+                ));
+            }
+            ProcessSoak {
+                name: p.name.clone(),
+                exit_code: p.exit_code,
+                cycles: s.map_or(0, |s| s.cycles),
+                overruns: s.map_or(0, |s| s.overruns),
+                watchdog_trips: s.map_or(0, |s| s.watchdog_trips),
+                recoveries: s.map_or(0, |s| {
+                    recoveries(&serde_json::Value::Object(s.extra.clone()))
+                }),
+                rss_start_kib: start,
+                rss_end_kib: end,
+                rss_bound_kib: bound,
+            }
+        })
+        .collect();
+    let recorder = r
+        .processes
+        .iter()
+        .find(|p| p.name == "tandem-record")
+        .and_then(|p| p.summary.as_ref());
+    let stats: Vec<tandem_recorder::ChannelStats> = recorder
+        .and_then(|s| s.extra.get("channels"))
+        .and_then(|v| serde_json::from_value(v.clone()).ok())
+        .unwrap_or_default();
+    if recorder.is_none() {
+        failures.push("no recorder summary".into());
+    }
+    let channels: Vec<ChannelSoak> = stats
+        .iter()
+        .map(|s| ChannelSoak {
+            topic: s.topic.clone(),
+            recorded: s.recorded,
+            expected: s.expected,
+            ratio: s.ratio(),
+            queue_drops: s.queue_drops,
+        })
+        .collect();
+    // teleop rx channels lose samples on purpose (relay loss): their gaps are not the recorder's
+    let judged = channels
+        .iter()
+        .filter(|c| !c.topic.ends_with("/rx") && c.expected > 0);
+    let min_ratio = judged.clone().map(|c| c.ratio).fold(1.0, f64::min);
+    for c in judged.filter(|c| c.ratio < MIN_RECORDED_RATIO) {
+        failures.push(format!(
+            "{}: recorded {} of {} ({:.4})",
+            c.topic, c.recorded, c.expected, c.ratio
+        ));
+    }
+    // on teleop rx, what the relay delivered is what the recorder must have
+    for (tail, d) in [("teleop/t1/rx", &r.relay_t1), ("teleop/t2/rx", &r.relay_t2)] {
+        let (Some(c), Some(d)) = (channels.iter().find(|c| c.topic.ends_with(tail)), d) else {
+            continue;
+        };
+        if (c.recorded as f64) < MIN_RECORDED_RATIO * d.delivered as f64 {
+            failures.push(format!(
+                "{}: recorded {} of {} delivered by the relay",
+                c.topic, c.recorded, d.delivered
+            ));
+        }
+    }
+    let queue_drops: u64 = channels.iter().map(|c| c.queue_drops).sum();
+    if queue_drops > 0 {
+        failures.push(format!("recorder queue dropped {queue_drops} samples"));
+    }
+    let relay = [accuracy("t1", &r.relay_t1), accuracy("t2", &r.relay_t2)]
+        .into_iter()
+        .flatten()
+        .collect();
+    SoakReport {
+        deployment: r.deployment.clone(),
+        delay_profile: opts
+            .delay_profile
+            .clone()
+            .unwrap_or_else(|| DELAY_PROFILES[0].into()),
+        duration_s: r.duration_s,
+        cycles: processes.iter().map(|p| p.cycles).sum(),
+        overruns: processes.iter().map(|p| p.overruns).sum(),
+        watchdog_trips: processes.iter().map(|p| p.watchdog_trips).sum(),
+        recoveries: processes.iter().map(|p| p.recoveries).sum(),
+        processes,
+        relay,
+        channels,
+        min_recorded_ratio: min_ratio,
+        queue_drops,
+        recording: r.recording.clone(),
+        checkpoints,
+        cyclictest,
+        ok: failures.is_empty(),
+        failures,
+    }
+}
+
+fn kib(v: Option<u64>) -> String {
+    v.map_or("-".into(), |k| format!("{k}"))
+}
+
+/// Human-readable soak report.
+pub fn render(r: &SoakReport) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "soak of {} ({} delay profile) ran {:.1} s — {}",
+        r.deployment,
+        r.delay_profile,
+        r.duration_s,
+        if r.ok { "OK" } else { "FAILED" }
+    );
+    let _ = writeln!(
+        s,
+        "cycles {}, overruns {}, watchdog trips {}, recoveries {}",
+        r.cycles, r.overruns, r.watchdog_trips, r.recoveries
+    );
+    let _ = writeln!(
+        s,
+        "{:<22} {:>4} {:>9} {:>8} {:>6} {:>6} {:>10} {:>10} {:>10}",
+        "process", "exit", "cycles", "overruns", "trips", "recov", "RSS0 KiB", "RSS1 KiB", "bound"
+    );
+    for p in &r.processes {
+        let _ = writeln!(
+            s,
+            "{:<22} {:>4} {:>9} {:>8} {:>6} {:>6} {:>10} {:>10} {:>10}",
+            p.name,
+            p.exit_code.map_or("-".into(), |c| c.to_string()),
+            p.cycles,
+            p.overruns,
+            p.watchdog_trips,
+            p.recoveries,
+            kib(p.rss_start_kib),
+            kib(p.rss_end_kib),
+            kib(p.rss_bound_kib.zip(p.rss_start_kib).map(|(b, a)| a + b)),
+        );
+    }
+    for a in &r.relay {
+        let _ = writeln!(
+            s,
+            "relay {}: configured {:.1} ms, measured p50 {:.1} ms (error {:+.2} ms), p99 {:.1} ms, {} delivered",
+            a.direction, a.configured_ms, a.measured_p50_ms, a.error_ms, a.measured_p99_ms, a.delivered
+        );
+    }
+    let _ = writeln!(
+        s,
+        "recorded vs sent: min ratio {:.4} (teleop rx excluded: relay loss), queue drops {}",
+        r.min_recorded_ratio, r.queue_drops
+    );
+    if let Some(f) = &r.recording {
+        let _ = writeln!(s, "recording: {f}");
+    }
+    if r.cyclictest.is_some() {
+        let _ = writeln!(
+            s,
+            "cyclictest baseline: {}",
+            r.cyclictest
+                .as_ref()
+                .map_or(String::new(), |v| v.to_string())
+        );
+    }
+    for f in &r.failures {
+        let _ = writeln!(s, "FAIL: {f}");
+    }
+    s
+}

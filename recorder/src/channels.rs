@@ -1,0 +1,174 @@
+//! Which channels a deployment has, and the recorded sample: one variant per payload type.
+
+use tandem_ipc::names::{Direction, LinkEnd};
+use tandem_ipc::{
+    ControlRequest, DeviceDescriptor, GroundTruth, JointCommand, JointState, OperatorPacket,
+    RobotPacket, ServiceNames, Status,
+};
+use tandem_runtime::ports::ChannelKind;
+use tandem_runtime::DeploymentConfig;
+
+/// A received sample, copied out of shared memory.
+#[derive(Debug, Clone, Copy)]
+pub enum Payload {
+    State(JointState),
+    Command(JointCommand),
+    Descriptor(DeviceDescriptor),
+    Truth(GroundTruth),
+    Operator(OperatorPacket),
+    Robot(RobotPacket),
+    Status(Status),
+    Control(ControlRequest),
+}
+
+impl Payload {
+    /// The payload's header.
+    pub fn header(&self) -> &tandem_ipc::Header {
+        match self {
+            Payload::State(p) => &p.header,
+            Payload::Command(p) => &p.header,
+            Payload::Descriptor(p) => &p.header,
+            Payload::Truth(p) => &p.header,
+            Payload::Operator(p) => &p.header,
+            Payload::Robot(p) => &p.header,
+            Payload::Status(p) => &p.header,
+            Payload::Control(p) => &p.header,
+        }
+    }
+}
+
+/// One queue entry: which channel, when it was received, what.
+#[derive(Debug, Clone, Copy)]
+pub struct Entry {
+    /// Index into the recorder's channel list.
+    pub channel: u16,
+    /// Recorder's clock at reception, ns (same time base as the sender stamps).
+    pub recv_ns: u64,
+    pub payload: Payload,
+}
+
+/// Payload type of a channel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PayloadKind {
+    State,
+    Command,
+    Descriptor,
+    Truth,
+    Operator,
+    Robot,
+    Status,
+    Control,
+}
+
+impl PayloadKind {
+    /// The iceoryx2 type name (versioned), used as the MCAP schema name.
+    pub fn type_name(self) -> &'static str {
+        match self {
+            PayloadKind::State => "tandem.JointState.v1",
+            PayloadKind::Command => "tandem.JointCommand.v1",
+            PayloadKind::Descriptor => "tandem.DeviceDescriptor.v1",
+            PayloadKind::Truth => "tandem.GroundTruth.v1",
+            PayloadKind::Operator => "tandem.OperatorPacket.v1",
+            PayloadKind::Robot => "tandem.RobotPacket.v1",
+            PayloadKind::Status => "tandem.Status.v1",
+            PayloadKind::Control => "tandem.ControlRequest.v1",
+        }
+    }
+}
+
+/// One channel to record.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChannelSpec {
+    /// Full service name, the MCAP topic (`tandem/<deployment>/plant/state`).
+    pub topic: String,
+    pub payload: PayloadKind,
+    /// QoS class the channel is opened with (must match the publishers').
+    pub qos: ChannelKind,
+    /// Nominal rate of each publisher, Hz (`None`: sporadic).
+    pub rate_hz: Option<f64>,
+}
+
+/// Every publish-subscribe channel of a deployment: device states, commands and descriptors,
+/// the plant's, the four teleoperation link ends (before and after the relay), ground truth,
+/// status and control.
+pub fn deployment_channels(dep: &DeploymentConfig) -> Result<Vec<ChannelSpec>, String> {
+    let dn = tandem_ipc::DeploymentName::new(&dep.name).map_err(|e| e.to_string())?;
+    let n = ServiceNames::new(dn);
+    let e = |r: Result<iceoryx2::prelude::ServiceName, tandem_ipc::NameError>| {
+        r.map(|s| s.as_str().to_owned()).map_err(|e| e.to_string())
+    };
+    let cycle = Some(dep.rate_hz);
+    let ch = |topic, payload, qos, rate_hz| ChannelSpec {
+        topic,
+        payload,
+        qos,
+        rate_hz,
+    };
+    let mut v = Vec::new();
+    for d in &dep.devices {
+        v.push(ch(
+            e(n.device_state(&d.name))?,
+            PayloadKind::State,
+            ChannelKind::State,
+            cycle,
+        ));
+        v.push(ch(
+            e(n.device_command(&d.name))?,
+            PayloadKind::Command,
+            ChannelKind::Command,
+            cycle,
+        ));
+        v.push(ch(
+            e(n.device_descriptor(&d.name))?,
+            PayloadKind::Descriptor,
+            ChannelKind::Latched,
+            None,
+        ));
+    }
+    v.push(ch(
+        e(n.plant_state())?,
+        PayloadKind::State,
+        ChannelKind::State,
+        cycle,
+    ));
+    v.push(ch(
+        e(n.plant_command())?,
+        PayloadKind::Command,
+        ChannelKind::Command,
+        cycle,
+    ));
+    v.push(ch(
+        e(n.plant_descriptor())?,
+        PayloadKind::Descriptor,
+        ChannelKind::Latched,
+        None,
+    ));
+    v.push(ch(
+        e(n.plant_truth())?,
+        PayloadKind::Truth,
+        ChannelKind::Stream,
+        cycle,
+    ));
+    for (dir, kind) in [
+        (Direction::OperatorToRobot, PayloadKind::Operator),
+        (Direction::RobotToOperator, PayloadKind::Robot),
+    ] {
+        for end in [LinkEnd::Tx, LinkEnd::Rx] {
+            v.push(ch(e(n.teleop(dir, end))?, kind, ChannelKind::Stream, cycle));
+        }
+    }
+    // ~10 Hz from each of many publishers: no single nominal rate
+    v.push(ch(
+        e(n.status())?,
+        PayloadKind::Status,
+        ChannelKind::Shared,
+        None,
+    ));
+    v.push(ch(
+        e(n.control())?,
+        PayloadKind::Control,
+        ChannelKind::Shared,
+        None,
+    ));
+    Ok(v)
+}

@@ -1,0 +1,86 @@
+//! The real-time side: one subscriber per channel, drained every cycle into the preallocated
+//! queue. A full queue drops the sample and counts it against its channel: never silent.
+
+use crate::channels::{ChannelSpec, Entry, Payload, PayloadKind};
+use crossbeam::queue::ArrayQueue;
+use tandem_ipc::{
+    ControlRequest, DeviceDescriptor, GroundTruth, JointCommand, JointState, OperatorPacket,
+    RobotPacket, Status,
+};
+use tandem_runtime::ports::{drain, Ports, Sub};
+
+/// Per-channel counters kept by the loop.
+#[derive(Debug, Clone, Default)]
+pub struct TapCounters {
+    pub received: Vec<u64>,
+    pub queue_drops: Vec<u64>,
+}
+
+/// A channel's subscriber, type-erased.
+pub trait Tap {
+    /// Moves every pending sample into `queue`; returns how many were received. No allocation.
+    fn drain_into(&mut self, now_ns: u64, queue: &ArrayQueue<Entry>, c: &mut TapCounters) -> u64;
+}
+
+struct Typed<T: core::fmt::Debug + Copy + iceoryx2::prelude::ZeroCopySend + 'static> {
+    channel: u16,
+    sub: Sub<T>,
+    wrap: fn(T) -> Payload,
+}
+
+impl<T: core::fmt::Debug + Copy + iceoryx2::prelude::ZeroCopySend + 'static> Tap for Typed<T> {
+    fn drain_into(&mut self, now_ns: u64, queue: &ArrayQueue<Entry>, c: &mut TapCounters) -> u64 {
+        let (ch, wrap) = (self.channel, self.wrap);
+        let i = ch as usize;
+        let mut drops = 0;
+        let n = drain(&self.sub, |s| {
+            let e = Entry {
+                channel: ch,
+                recv_ns: now_ns,
+                payload: wrap(*s),
+            };
+            if queue.push(e).is_err() {
+                drops += 1;
+            }
+        });
+        c.received[i] += n;
+        c.queue_drops[i] += drops;
+        n
+    }
+}
+
+fn typed<T: core::fmt::Debug + Copy + iceoryx2::prelude::ZeroCopySend + 'static>(
+    ports: &Ports,
+    channel: u16,
+    spec: &ChannelSpec,
+    wrap: fn(T) -> Payload,
+) -> Result<Box<dyn Tap>, String> {
+    let name = iceoryx2::prelude::ServiceName::new(&spec.topic).map_err(|e| format!("{e:?}"))?;
+    let sub = ports
+        .recorder_subscriber::<T>(&name, spec.qos)
+        .map_err(|e| e.to_string())?;
+    Ok(Box::new(Typed { channel, sub, wrap }))
+}
+
+/// Opens a recording subscriber for every spec (index = channel id).
+pub fn open_all(ports: &Ports, specs: &[ChannelSpec]) -> Result<Vec<Box<dyn Tap>>, String> {
+    specs
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let i = u16::try_from(i).map_err(|_| "too many channels".to_string())?;
+            match s.payload {
+                PayloadKind::State => typed::<JointState>(ports, i, s, Payload::State),
+                PayloadKind::Command => typed::<JointCommand>(ports, i, s, Payload::Command),
+                PayloadKind::Descriptor => {
+                    typed::<DeviceDescriptor>(ports, i, s, Payload::Descriptor)
+                }
+                PayloadKind::Truth => typed::<GroundTruth>(ports, i, s, Payload::Truth),
+                PayloadKind::Operator => typed::<OperatorPacket>(ports, i, s, Payload::Operator),
+                PayloadKind::Robot => typed::<RobotPacket>(ports, i, s, Payload::Robot),
+                PayloadKind::Status => typed::<Status>(ports, i, s, Payload::Status),
+                PayloadKind::Control => typed::<ControlRequest>(ports, i, s, Payload::Control),
+            }
+        })
+        .collect()
+}

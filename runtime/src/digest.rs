@@ -1,0 +1,122 @@
+//! A 64-bit digest of every payload a process publishes from its loop: the determinism evidence of
+//! stepped runs (two runs of the same scenario must give the same digest in every process).
+//!
+//! [`crate::ports::publish`] feeds each sample's bytes to [`record`]; the loop runner turns
+//! recording on when the loop starts ([`start`]), so what a process announces while it opens (with
+//! wall-clock stamps) stays out. FNV-1a over the payload's 64-bit words, in the cycle, without
+//! allocation. tandem's payloads are `#[repr(C)]` without implicit padding (explicit `_reserved`
+//! fields, pinned by `ipc-types/tests/layout.rs`), so their bytes are fully defined.
+
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+/// FNV-1a 64-bit offset basis.
+pub const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+/// FNV-1a 64-bit prime.
+pub const FNV_PRIME: u64 = 0x0000_0100_0000_01b3;
+
+/// A running FNV-1a digest over 64-bit words (tail bytes folded in one by one).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Fnv1a(pub u64);
+
+impl Default for Fnv1a {
+    fn default() -> Self {
+        Self(FNV_OFFSET)
+    }
+}
+
+impl Fnv1a {
+    /// Folds `bytes` in.
+    #[inline]
+    pub fn write(&mut self, bytes: &[u8]) {
+        let mut h = self.0;
+        let mut words = bytes.chunks_exact(8);
+        for w in &mut words {
+            let mut b = [0u8; 8];
+            b.copy_from_slice(w);
+            h = (h ^ u64::from_le_bytes(b)).wrapping_mul(FNV_PRIME);
+        }
+        for &b in words.remainder() {
+            h = (h ^ u64::from(b)).wrapping_mul(FNV_PRIME);
+        }
+        self.0 = h;
+    }
+
+    /// Folds in the bytes of a padding-free `Copy` value.
+    #[inline]
+    pub fn write_value<T: Copy>(&mut self, v: &T) {
+        // SAFETY: `v` is a valid reference to `size_of::<T>()` bytes; callers pass padding-free
+        // `#[repr(C)]` payloads (see the module doc), so every byte is initialised.
+        let bytes = unsafe {
+            core::slice::from_raw_parts((v as *const T).cast::<u8>(), core::mem::size_of::<T>())
+        };
+        self.write(bytes);
+    }
+}
+
+static ON: AtomicBool = AtomicBool::new(false);
+static DIGEST: AtomicU64 = AtomicU64::new(FNV_OFFSET);
+static SAMPLES: AtomicU64 = AtomicU64::new(0);
+
+/// Resets the process's digest and starts recording.
+pub fn start() {
+    DIGEST.store(FNV_OFFSET, Ordering::Relaxed);
+    SAMPLES.store(0, Ordering::Relaxed);
+    ON.store(true, Ordering::Relaxed);
+}
+
+/// Stops recording (the value stays readable).
+pub fn stop() {
+    ON.store(false, Ordering::Relaxed);
+}
+
+/// Folds one published sample into the process's digest (no-op unless recording). The loop
+/// thread is the only writer in a tandem process.
+#[inline]
+pub fn record<T: Copy>(v: &T) {
+    if !ON.load(Ordering::Relaxed) {
+        return;
+    }
+    let mut h = Fnv1a(DIGEST.load(Ordering::Relaxed));
+    h.write_value(v);
+    DIGEST.store(h.0, Ordering::Relaxed);
+    SAMPLES.fetch_add(1, Ordering::Relaxed);
+}
+
+/// The digest so far and how many samples went into it.
+pub fn value() -> (u64, u64) {
+    (
+        DIGEST.load(Ordering::Relaxed),
+        SAMPLES.load(Ordering::Relaxed),
+    )
+}
+
+/// The digest as it appears in summaries: `0x` and 16 hex digits.
+pub fn hex(d: u64) -> String {
+    format!("{d:#018x}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn byte_tail_matches_reference_fnv1a() {
+        // reference FNV-1a 64 of "a" (a single tail byte takes the classic byte path)
+        let mut h = Fnv1a::default();
+        h.write(b"a");
+        assert_eq!(h.0, 0xaf63_dc4c_8601_ec8c);
+    }
+
+    #[test]
+    fn order_and_content_change_the_digest() {
+        let (mut a, mut b, mut c) = (Fnv1a::default(), Fnv1a::default(), Fnv1a::default());
+        a.write_value(&[1u64, 2]);
+        b.write_value(&[2u64, 1]);
+        c.write_value(&[1u64, 2]);
+        assert_ne!(a, b);
+        assert_eq!(a, c);
+        c.write_value(&0u64);
+        assert_ne!(a, c, "a zero word still counts");
+        assert_eq!(hex(0xab), "0x00000000000000ab");
+    }
+}

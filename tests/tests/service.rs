@@ -1,0 +1,226 @@
+//! Service operation of real processes over real iceoryx2 shared memory: the sd_notify protocol
+//! against a real Unix datagram socket peer (`NOTIFY_SOCKET`), SIGHUP reload (valid: applied;
+//! invalid: refused, old values kept, still running) and SIGTERM (safe outputs, exit 0 within
+//! 10 cycles as the process itself reports). The plant and the robot-site `tandemd` run; no
+//! assertion on wall-clock time (deadlines below only keep a broken run from hanging).
+
+use std::io::{BufRead, BufReader};
+use std::os::unix::net::UnixDatagram;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+use tandem_tests::{bin_dir, unique_name};
+
+/// Keep-alive asked for: WATCHDOG_USEC = 200 ms, so WATCHDOG=1 every 100 ms.
+const WATCHDOG_USEC: &str = "200000";
+/// Upper bound on waiting for any one message (a failing run must not hang).
+const PATIENCE: Duration = Duration::from_secs(60);
+
+fn deployment(name: &str, plant_timeout_ms: &str, command_timeout_ms: &str) -> String {
+    format!(
+        r#"name = "{name}"
+rate_hz = 1000.0
+[rt]
+mode = "off"
+[watchdog]
+device_timeout_ms = 3.0
+plant_timeout_ms = {plant_timeout_ms}
+teleop_margin_ms = 50.0
+command_timeout_ms = {command_timeout_ms}
+[controller]
+profile = "stable"
+[relay.t1]
+delay_ms = 0.0
+[relay.t2]
+delay_ms = 0.0
+"#
+    )
+}
+
+/// A process under test with its own notification socket.
+struct Service {
+    child: Child,
+    socket: UnixDatagram,
+    messages: Vec<String>,
+}
+
+impl Service {
+    fn start(bin: &str, args: &[&str], socket_path: &Path) -> Self {
+        let _ = std::fs::remove_file(socket_path);
+        let socket = UnixDatagram::bind(socket_path).expect("bind notify socket");
+        socket
+            .set_read_timeout(Some(Duration::from_millis(50)))
+            .unwrap();
+        let child = Command::new(bin_dir().join(bin))
+            .args(args)
+            .env("NOTIFY_SOCKET", socket_path)
+            .env("WATCHDOG_USEC", WATCHDOG_USEC)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .expect("start process");
+        Self {
+            child,
+            socket,
+            messages: Vec::new(),
+        }
+    }
+
+    /// Receives until `done(messages)` holds; panics after [`PATIENCE`] or if the process died.
+    fn until(&mut self, what: &str, done: impl Fn(&[String]) -> bool) {
+        let t = Instant::now();
+        let mut buf = [0u8; 4096];
+        while !done(&self.messages) {
+            assert!(
+                t.elapsed() < PATIENCE,
+                "no {what}; got {:#?}",
+                self.messages
+            );
+            if let Ok(n) = self.socket.recv(&mut buf) {
+                self.messages
+                    .push(String::from_utf8_lossy(&buf[..n]).into_owned());
+            } else if let Ok(Some(status)) = self.child.try_wait() {
+                panic!(
+                    "process exited ({status}) waiting for {what}: {:#?}",
+                    self.messages
+                );
+            }
+        }
+    }
+
+    fn count(&self, line: &str) -> usize {
+        self.messages
+            .iter()
+            .filter(|m| m.lines().any(|l| l == line))
+            .count()
+    }
+
+    fn signal(&self, sig: i32) {
+        let pid = i32::try_from(self.child.id()).unwrap();
+        // SAFETY: signalling our own child.
+        assert_eq!(unsafe { libc_kill(pid, sig) }, 0);
+    }
+
+    /// Waits for the exit; returns the exit code and the `TANDEM_SUMMARY` JSON.
+    fn finish(mut self) -> (Option<i32>, serde_json::Value) {
+        let out = self.child.stdout.take().unwrap();
+        let summary = BufReader::new(out)
+            .lines()
+            .map_while(Result::ok)
+            .find_map(|l| {
+                l.strip_prefix("TANDEM_SUMMARY ")
+                    .and_then(|j| serde_json::from_str(j).ok())
+            })
+            .unwrap_or(serde_json::Value::Null);
+        let status = self.child.wait().unwrap();
+        (status.code(), summary)
+    }
+}
+
+extern "C" {
+    #[link_name = "kill"]
+    fn libc_kill(pid: i32, sig: i32) -> i32;
+}
+const SIGHUP: i32 = 1;
+const SIGTERM: i32 = 15;
+
+fn status_has(m: &[String], text: &str) -> bool {
+    m.iter().any(|m| m.contains("STATUS=") && m.contains(text))
+}
+
+#[test]
+fn notify_reload_and_safe_stop_of_plant_and_robot_site() {
+    let name = unique_name("service");
+    let dir: PathBuf = std::env::temp_dir().join(&name);
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("deployment.toml");
+    std::fs::write(&cfg, deployment(&name, "3.0", "5.0")).unwrap();
+    let cfg_s = cfg.display().to_string();
+
+    let mut plant = Service::start(
+        "tandem-plant",
+        &["--config", &cfg_s],
+        &dir.join("plant.sock"),
+    );
+    let mut site = Service::start(
+        "tandemd",
+        &["--config", &cfg_s, "--site", "remote"],
+        &dir.join("remote.sock"),
+    );
+
+    // READY=1 once running with valid inputs, then WATCHDOG=1 repeatedly with STATUS= lines
+    for s in [&mut plant, &mut site] {
+        s.until("READY=1 and 3 WATCHDOG=1", |m| {
+            m.iter().filter(|m| m.contains("WATCHDOG=1")).count() >= 3
+        });
+        let ready = s.messages.iter().position(|m| m.contains("READY=1"));
+        let first_wd = s.messages.iter().position(|m| m.contains("WATCHDOG=1"));
+        assert!(ready.is_some() && ready < first_wd, "{:#?}", s.messages);
+        assert!(status_has(&s.messages, "running:"), "{:#?}", s.messages);
+    }
+
+    // SIGHUP with a changed valid file: applied (count in the status line)
+    std::fs::write(&cfg, deployment(&name, "4.0", "6.0")).unwrap();
+    for s in [&mut plant, &mut site] {
+        s.signal(SIGHUP);
+        s.until("reload applied", |m| {
+            status_has(m, "reloads 1 applied, 0 refused")
+        });
+    }
+    // SIGHUP with an invalid file: refused, old (reloaded) values kept, still running
+    std::fs::write(&cfg, deployment(&name, "-1.0", "-1.0")).unwrap();
+    for s in [&mut plant, &mut site] {
+        s.signal(SIGHUP);
+        s.until("reload refused", |m| {
+            status_has(m, "reloads 1 applied, 1 refused")
+        });
+        let n = s.count("WATCHDOG=1");
+        s.until("keep-alive after the refusal", |m| {
+            m.iter().filter(|m| m.contains("WATCHDOG=1")).count() > n
+        });
+    }
+
+    // SIGTERM: STOPPING=1, safe outputs, exit 0 within 10 cycles (the robot site first, as
+    // `tandem up` stops them)
+    let mut summaries = Vec::new();
+    for mut s in [site, plant] {
+        s.signal(SIGTERM);
+        s.until("STOPPING=1", |m| m.iter().any(|m| m.contains("STOPPING=1")));
+        let (code, summary) = s.finish();
+        assert_eq!(code, Some(0), "{summary:#}");
+        summaries.push(summary);
+    }
+    let (site, plant) = (&summaries[0], &summaries[1]);
+    for s in [site, plant] {
+        let svc = &s["extra"]["service"];
+        assert_eq!(svc["reloads"], 1, "{svc:#}");
+        assert_eq!(svc["reload_refusals"], 1, "{svc:#}");
+        let stop = svc["stop"]["cycles"].as_u64().unwrap();
+        assert!((1..=10).contains(&stop), "stop took {stop} cycles: {svc:#}");
+        assert_eq!(svc["notify"]["ready_sent"], true);
+        assert!(svc["notify"]["watchdogs"].as_u64().unwrap() >= 3, "{svc:#}");
+        assert_eq!(s["cycle_allocations"], 0, "{s:#}");
+    }
+    // every cycle after SIGTERM: the robot site sent its safe command (law inactive, zero
+    // torques flagged SAFE_STATE)
+    let svc = &site["extra"]["service"];
+    assert_eq!(svc["stop"]["safe_cycles"], svc["stop"]["cycles"], "{svc:#}");
+    assert!(
+        site["extra"]["outputs"]["sent_safe"].as_u64().unwrap()
+            >= svc["stop"]["cycles"].as_u64().unwrap()
+    );
+    // the plant then held its safe state (its command stream said SAFE_STATE, then ended)
+    let svc = &plant["extra"]["service"];
+    assert_eq!(svc["stop"]["safe_cycles"], svc["stop"]["cycles"], "{svc:#}");
+    // the valid reload's values survived the refused one
+    assert_eq!(
+        site["extra"]["watchdog"]["plant"]["timeout_ns"], 4_000_000,
+        "{site:#}"
+    );
+    assert_eq!(
+        plant["extra"]["plant"]["watchdog"]["timeout_ns"], 6_000_000,
+        "{plant:#}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
