@@ -33,16 +33,24 @@ pub struct LockstepReport {
     pub error: Option<String>,
 }
 
-/// The processes `up` starts that follow the stepped clock, in start order (the recorder is not
-/// one: it only listens).
-pub fn participants(dep: &DeploymentConfig) -> Vec<String> {
-    let mut p = vec!["tandem-plant".to_owned()];
+/// The processes `up` starts that follow the stepped clock, in start order: the recorder (when
+/// recording; it runs last in each tick), the plant, the shims, the relay, the sites (no operator
+/// site without devices).
+pub fn participants(dep: &DeploymentConfig, recording: bool) -> Vec<String> {
+    let mut p = Vec::new();
+    if recording {
+        p.push("tandem-record".to_owned());
+    }
+    p.push("tandem-plant".to_owned());
     p.extend(
         dep.devices
             .iter()
             .map(|d| format!("tandem-shim-{}", d.name)),
     );
-    p.extend(["tandem-relay", "tandemd-remote", "tandemd-local"].map(String::from));
+    p.extend(["tandem-relay", "tandemd-remote"].map(String::from));
+    if !dep.devices.is_empty() {
+        p.push("tandemd-local".to_owned());
+    }
     p
 }
 
@@ -56,13 +64,17 @@ pub struct Stepped {
 impl Stepped {
     /// The coordinator of `dep` if it runs on the stepped clock; open it before starting any
     /// process.
-    pub fn open(dep: &DeploymentConfig) -> Result<Option<Self>, String> {
+    pub fn open(dep: &DeploymentConfig, recording: bool) -> Result<Option<Self>, String> {
         if dep.clock_mode().map_err(|e| format!("config: {e}"))? != ClockMode::Stepped {
             return Ok(None);
         }
-        let coordinator =
-            Coordinator::open(&dep.name, &participants(dep), dep.period_ns(), ACK_TIMEOUT)
-                .map_err(|e| e.to_string())?;
+        let coordinator = Coordinator::open(
+            &dep.name,
+            &participants(dep, recording),
+            dep.period_ns(),
+            ACK_TIMEOUT,
+        )
+        .map_err(|e| e.to_string())?;
         Ok(Some(Self {
             coordinator,
             period_s: dep.period_ns() as f64 * 1e-9,

@@ -18,12 +18,14 @@
 mod plot;
 mod series;
 
+use nalgebra::{Vector2, Vector3};
 use plot::{Line, Panel, COLORS};
 use serde::Serialize;
 use serde_json::Value;
 use series::{max_rms, median, norm, number, numbers, Series};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
+use tandem_daemon::laws::trajectory::{desired_ee, desired_mp, Scenario};
 use tandem_recorder::read::{is_topic, scan, Contents, Message};
 use tandem_recorder::ChannelStats;
 
@@ -52,10 +54,26 @@ pub struct TaskRow {
 pub struct Table {
     pub primary: Option<TaskRow>,
     pub secondary: Option<TaskRow>,
+    /// Sec. VI-B trajectory-tracking runs: errors against the desired trajectories.
+    pub tracking: Option<TrackingRow>,
     pub execution_time_s: Option<f64>,
     pub mean_h: Option<f64>,
     pub collisions: Option<u64>,
     pub door_angle_deg: Option<f64>,
+}
+
+/// Sec. VI-B tracking errors ‖xᵈ − x‖ of a trajectory-tracking run (Figs. 3/5/6).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct TrackingRow {
+    pub scenario: u8,
+    pub ee_error_max_mm: f64,
+    pub ee_error_rms_mm: f64,
+    /// Largest EE error over the second half of the run (after the initial transient).
+    pub ee_error_max_second_half_mm: f64,
+    pub mp_error_max_mm: f64,
+    pub mp_error_rms_mm: f64,
+    pub mp_error_max_second_half_mm: f64,
+    pub samples: usize,
 }
 
 /// Recorded vs expected samples of one channel.
@@ -397,6 +415,140 @@ impl Signals {
     }
 }
 
+/// The Sec. VI-B scenario of a trajectory-tracking run (`[controller] mode = "tracking"` in the
+/// recorded deployment), if it is one.
+fn tracking_scenario(rec: &Contents) -> Option<(u8, Scenario)> {
+    let doc: toml::Table = rec.deployment.get("toml")?.parse().ok()?;
+    let c = doc.get("controller")?;
+    if c.get("mode")?.as_str()? != "tracking" {
+        return None;
+    }
+    let n = u8::try_from(c.get("scenario")?.as_integer()?).ok()?;
+    Some((n, Scenario::by_number(n).ok()?))
+}
+
+/// Figs. 3/5/6 of a tracking run: x_ee and x_mp (the robot packets, relative to the origin the
+/// law took at its first activation) against the desired trajectories of Sec. VI-B, evaluated
+/// with the same functions the law uses on the law's clock, which starts at that activation:
+/// the first robot packet (packets leave only while the law is active; a re-activation keeps
+/// the origin and the clock).
+fn tracking(
+    n: u8,
+    sc: &Scenario,
+    x_ee: &Series,
+    x_mp: &Series,
+) -> Option<(Vec<Panel>, TrackingRow)> {
+    let t0 = *x_ee.t.first()?;
+    let d_ee: Vec<Vec<f64>> = x_ee
+        .t
+        .iter()
+        .map(|t| {
+            desired_ee(&Vector3::zeros(), sc.r_ee_m, t - t0)
+                .x_m
+                .as_slice()
+                .to_vec()
+        })
+        .collect();
+    let d_mp: Vec<Vec<f64>> = x_mp
+        .t
+        .iter()
+        .map(|t| {
+            desired_mp(&Vector2::zeros(), sc.r_mp_m, t - t0)
+                .x_m
+                .as_slice()
+                .to_vec()
+        })
+        .collect();
+    let err = |x: &Series, d: &[Vec<f64>]| -> Vec<f64> {
+        x.v.iter()
+            .zip(d)
+            .map(|(a, b)| norm(&a.iter().zip(b).map(|(a, b)| b - a).collect::<Vec<_>>()))
+            .collect()
+    };
+    let (e_ee, e_mp) = (err(x_ee, &d_ee), err(x_mp, &d_mp));
+    let half = |t: &[f64], e: &[f64]| {
+        let mid = t0 + 0.5 * (t.last().copied().unwrap_or(t0) - t0);
+        let tail: Vec<f64> = t
+            .iter()
+            .zip(e)
+            .filter(|(t, _)| **t >= mid)
+            .map(|(_, e)| *e)
+            .collect();
+        max_rms(&tail).map_or(f64::NAN, |m| m.0)
+    };
+    let (ee_max, ee_rms) = max_rms(&e_ee)?;
+    let (mp_max, mp_rms) = max_rms(&e_mp)?;
+    let row = TrackingRow {
+        scenario: n,
+        ee_error_max_mm: ee_max * 1e3,
+        ee_error_rms_mm: ee_rms * 1e3,
+        ee_error_max_second_half_mm: half(&x_ee.t, &e_ee) * 1e3,
+        mp_error_max_mm: mp_max * 1e3,
+        mp_error_rms_mm: mp_rms * 1e3,
+        mp_error_max_second_half_mm: half(&x_mp.t, &e_mp) * 1e3,
+        samples: e_ee.len(),
+    };
+    let desired = |x: &Series, d: Vec<Vec<f64>>| Series {
+        t: x.t.clone(),
+        v: d,
+    };
+    let panels = vec![
+        Panel {
+            title: format!("Scenario {n}: EE position x_ee vs desired (relative to the start)"),
+            y_label: "m".into(),
+            lines: axis_pair(&desired(x_ee, d_ee), x_ee, &["x", "y", "z"]),
+        },
+        Panel {
+            title: format!("Scenario {n}: MP position x_mp vs desired"),
+            y_label: "m".into(),
+            lines: axis_pair(&desired(x_mp, d_mp), x_mp, &["x", "y"]),
+        },
+        Panel {
+            title: "Tracking errors ‖xᵈ − x‖".into(),
+            y_label: "mm".into(),
+            lines: vec![
+                Line {
+                    label: "‖e_ee‖".into(),
+                    t: x_ee.t.clone(),
+                    y: e_ee.iter().map(|e| e * 1e3).collect(),
+                    color: COLORS[1],
+                    dashed: false,
+                },
+                Line {
+                    label: "‖e_mp‖".into(),
+                    t: x_mp.t.clone(),
+                    y: e_mp.iter().map(|e| e * 1e3).collect(),
+                    color: COLORS[2],
+                    dashed: false,
+                },
+            ],
+        },
+    ];
+    Some((panels, row))
+}
+
+/// Per axis: the desired value dashed, the actual solid, in one colour per axis.
+fn axis_pair(desired: &Series, actual: &Series, axes: &[&str]) -> Vec<Line> {
+    let mut lines = Vec::new();
+    for (i, a) in axes.iter().enumerate() {
+        lines.push(Line {
+            label: format!("{a}ᵈ"),
+            t: desired.t.clone(),
+            y: desired.component(i),
+            color: COLORS[i % COLORS.len()],
+            dashed: true,
+        });
+        lines.push(Line {
+            label: (*a).to_string(),
+            t: actual.t.clone(),
+            y: actual.component(i),
+            color: COLORS[i % COLORS.len()],
+            dashed: false,
+        });
+    }
+    lines
+}
+
 /// Reads the recording `file` and writes its report's PNGs into `out_dir`.
 pub fn report_file(file: &Path, out_dir: &Path) -> Result<Report, String> {
     let bytes = tandem_recorder::read::read_file(file)?;
@@ -518,8 +670,16 @@ fn report(rec: &Contents, sig: Signals, file: &str, out_dir: &Path) -> Result<Re
             axis_lines("MP", &x_2lo, &x_mp, &["x", "y"], "k_p2 x_2lo", "x_mp", "m"),
         )?;
     }
-    // Figs. 3/5/6: EE and MP trajectories
-    if !ee_true.is_empty() {
+    // Figs. 3/5/6: tracking runs against the desired trajectories; otherwise the trajectories
+    let track = tracking_scenario(rec).and_then(|(n, sc)| tracking(n, &sc, &x_ee, &x_mp));
+    if let Some((panels, row)) = track {
+        table.tracking = Some(row);
+        draw(
+            "fig3_trajectories.png",
+            "EE and MP trajectory tracking (Figs. 3/5/6)",
+            panels,
+        )?;
+    } else if !ee_true.is_empty() {
         let mut panels = vec![
             Panel {
                 title: "EE position (ground truth)".into(),
@@ -734,6 +894,19 @@ pub fn render(r: &Report) -> String {
             opt(row.force_error_rms_n, 2),
             opt(row.chi_p_s, 3),
             opt(row.chi_f_ns_per_m, 2)
+        );
+    }
+    if let Some(tr) = &r.table.tracking {
+        let _ = writeln!(
+            s,
+            "Scenario {} tracking ‖xᵈ − x‖: EE max {:.2} mm (second half {:.2}), RMS {:.2} mm; MP max {:.2} mm (second half {:.2}), RMS {:.2} mm",
+            tr.scenario,
+            tr.ee_error_max_mm,
+            tr.ee_error_max_second_half_mm,
+            tr.ee_error_rms_mm,
+            tr.mp_error_max_mm,
+            tr.mp_error_max_second_half_mm,
+            tr.mp_error_rms_mm
         );
     }
     let t = &r.table;

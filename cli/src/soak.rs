@@ -500,10 +500,18 @@ fn summarise(
 ) -> SoakReport {
     let mut failures = Vec::new();
     if !r.ok {
-        failures.push(
-            "the deployment failed (a process crashed, exited early, was killed or left resources)"
-                .into(),
-        );
+        failures.push(format!(
+            "the deployment failed (a process crashed, exited early, was killed or left resources){}{}",
+            if r.leftover_resources.is_empty() {
+                String::new()
+            } else {
+                format!("; left over: {:?}", r.leftover_resources)
+            },
+            r.lockstep
+                .as_ref()
+                .and_then(|l| l.error.as_ref())
+                .map_or(String::new(), |e| format!("; lockstep: {e}"))
+        ));
     }
     let processes: Vec<ProcessSoak> = r
         .processes
@@ -522,13 +530,18 @@ fn summarise(
                     ));
                 }
             }
-            if p.exited_early || p.killed || p.exit_code != Some(0) {
+            if p.exited_early || p.killed || p.exit_code != Some(0) || p.summary.is_none() {
                 failures.push(format!(
-                    "{}: exit code {:?}{}{}",
+                    "{}: exit code {:?}{}{}{}",
                     p.name,
                     p.exit_code,
                     if p.exited_early { ", exited early" } else { "" },
-                    if p.killed { ", killed" } else { "" }
+                    if p.killed { ", killed" } else { "" },
+                    if p.summary.is_none() {
+                        ", no summary"
+                    } else {
+                        ""
+                    }
                 ));
             }
             ProcessSoak {

@@ -386,11 +386,12 @@ fn run_processes(
     stop: &AtomicBool,
     record: Option<&Path>,
 ) -> Result<(Vec<Proc>, f64, Option<LockstepReport>), String> {
-    let mut stepped = Stepped::open(dep)?;
+    let mut stepped = Stepped::open(dep, record.is_some())?;
     let mut procs: Vec<Proc> = Vec::new();
     let start_all = |procs: &mut Vec<Proc>, stepped: &mut Option<Stepped>| -> Result<(), String> {
         if let Some(out) = record {
             start_recorder(procs, bins, cfg, out)?;
+            joined(procs, stepped)?;
         }
         procs.push(spawn(
             &bins.join("tandem-plant"),

@@ -15,6 +15,7 @@ use tandem_daemon::controller::{
 use tandem_ipc::{JointState, OperatorPacket, RobotPacket};
 use tandem_model::gen3::GEN3_EFFORT_LIMITS;
 use tandem_model::{Pantograph, Phantom};
+use tandem_plant::process::safe_input;
 use tandem_plant::{Plant, PlantConfig, PlantInput};
 use tandem_runtime::DeploymentConfig;
 use tandem_shim::sim::haptic::{HapticModel, PANTOGRAPH_GUESS, PHANTOM_GUESS};
@@ -69,11 +70,24 @@ struct Outcome {
     diverged_at_s: Option<f64>,
     /// The scenario's `success_door_angle_deg`.
     success_deg: f64,
+    /// Largest |τ − τ_hold|/τ_max of the arm on the first cycle after the fault's hold, τ_hold
+    /// the plant's safe input at that moment (what the plant measures on a resume).
+    resume_ratio: f64,
+}
+
+/// A robot-site fault during the run: at `at_s` the robot controller stops for `hold_s` (the
+/// plant holds in its safe state meanwhile); then the same controller is re-activated
+/// (a stall) or a new one is built and activated (a kill and restart).
+#[derive(Debug, Clone, Copy)]
+struct Fault {
+    at_s: f64,
+    hold_s: f64,
+    restart: bool,
 }
 
 /// Runs the deployment `file` for `seconds`, printing a trace every `trace_s` (0: none); the
 /// robot-site controller is re-activated at `reactivate_s` (as after a stale plant sample).
-fn run(file: &str, seconds: f64, trace_s: f64, reactivate_s: Option<f64>) -> Outcome {
+fn run(file: &str, seconds: f64, trace_s: f64, fault: Option<Fault>) -> Outcome {
     let dir = config_dir();
     let dep = DeploymentConfig::load(&dir.join(file)).expect("deployment");
     let (ctl, gains) = ControllerConfig::from_deployment(&dep, Some(&dir)).expect("controller");
@@ -140,6 +154,7 @@ fn run(file: &str, seconds: f64, trace_s: f64, reactivate_s: Option<f64>) -> Out
         oi.dt_s = dt;
         phantom.read(dt, &mut oi.devices[0]);
         panto.read(dt, &mut oi.devices[1]);
+        oi.robot_fresh = false;
         if to_op.len() > t2 {
             oi.robot = to_op.pop_front().expect("queued");
             oi.robot_fresh = true;
@@ -165,12 +180,26 @@ fn run(file: &str, seconds: f64, trace_s: f64, reactivate_s: Option<f64>) -> Out
             op.activate(&oi);
             rob.activate(&ri);
         }
-        if reactivate_s.is_some_and(|r| (t - r).abs() < 0.5 * dt) {
+        let held =
+            fault.is_some_and(|f| t >= f.at_s - 0.5 * dt && t < f.at_s + f.hold_s - 0.5 * dt);
+        let resumed = fault.is_some_and(|f| (t - f.at_s - f.hold_s).abs() < 0.5 * dt);
+        if resumed {
+            if fault.is_some_and(|f| f.restart) {
+                rob = Seed000Robot::new(&gains, ctl.robot_options()).expect("robot");
+            }
             rob.activate(&ri);
         }
         op.step(&oi, &mut oo);
-        rob.step(&ri, &mut ro);
         to_robot.push_back(oo.packet);
+        if held {
+            // the robot site is silent: the plant holds, the operator site sees no packets
+            let hold = safe_input(&plant, dt);
+            phantom.write(&oo.torque[0]);
+            panto.write(&oo.torque[1]);
+            plant.step(&hold, dt);
+            continue;
+        }
+        rob.step(&ri, &mut ro);
         to_op.push_back(ro.packet);
         phantom.write(&oo.torque[0]);
         panto.write(&oo.torque[1]);
@@ -185,6 +214,21 @@ fn run(file: &str, seconds: f64, trace_s: f64, reactivate_s: Option<f64>) -> Out
         }
         for i in 0..4 {
             input.wheel_speed[i] = ro.wheel_velocity[i].clamp(-20.0, 20.0);
+        }
+        if resumed {
+            let hold = safe_input(&plant, dt);
+            for ((t, h), m) in input
+                .arm_torque
+                .iter()
+                .zip(hold.arm_torque)
+                .zip(GEN3_EFFORT_LIMITS)
+            {
+                out.resume_ratio = out.resume_ratio.max((t - h).abs() / m);
+            }
+            eprintln!(
+                "resume: tau {:.2?} hold {:.2?}",
+                input.arm_torque, hold.arm_torque
+            );
         }
         plant.step(&input, dt);
         if !plant.is_finite() {
@@ -252,5 +296,29 @@ fn door_opens_without_collision_without_delay() {
 /// origin: the MP does not end up offset from the operator's command and the task succeeds.
 #[test]
 fn robot_reactivation_mid_task_keeps_the_origin() {
-    check(&run("door-opening-delay.toml", 42.0, 0.0, Some(5.0)));
+    let f = Fault {
+        at_s: 5.0,
+        hold_s: 0.0,
+        restart: false,
+    };
+    check(&run("door-opening-delay.toml", 42.0, 0.0, Some(f)));
+}
+
+/// A stall of the robot site (hold 0.3 s, then re-activation of the same law) and a kill and
+/// restart (a new law) mid-task: the first torque after the hold stays within a quarter of each
+/// joint's limit of the plant's safe hold (what `tests/tests/faults.rs` measures across
+/// processes), and the task still succeeds.
+#[test]
+fn robot_stall_and_restart_resume_without_a_torque_jump() {
+    for restart in [false, true] {
+        let f = Fault {
+            at_s: 5.0,
+            hold_s: 0.3,
+            restart,
+        };
+        let r = run("door-opening-delay.toml", 42.0, 0.0, Some(f));
+        eprintln!("restart {restart}: {r:?}");
+        assert!(r.resume_ratio <= 0.25, "restart {restart}: {r:?}");
+        check(&r);
+    }
 }

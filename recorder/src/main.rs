@@ -11,8 +11,10 @@ use tandem_ipc::source;
 use tandem_recorder::tap::{open_all, Tap, TapCounters};
 use tandem_recorder::writer::{self, McapSink};
 use tandem_recorder::{deployment_channels, Entry, DEFAULT_QUEUE};
+use tandem_runtime::config::ClockMode;
+use tandem_runtime::lockstep::Phase;
 use tandem_runtime::ports::Ports;
-use tandem_runtime::process::{main_with, run_on_wall_clock};
+use tandem_runtime::process::{main_with, run_on_clock};
 use tandem_runtime::status::StatusReporter;
 use tandem_runtime::{alloc, rt, signals::Signals};
 use tandem_runtime::{Cycle, CycleTask, DeploymentConfig, LoopControl, LoopMetrics};
@@ -130,10 +132,33 @@ fn run(args: Args) -> Result<(), String> {
     let rt_report = rt::setup(&rt_cfg).map_err(|e| e.to_string())?;
     tracing::info!(out = %args.out.display(), channels = n, ?rt_report, "recording");
 
-    let mut summary = run_on_wall_clock("tandem-record", &dep, args.duration, &signals, &mut rec);
-    // what arrived between the last cycle and the stop
-    let now = tandem_runtime::clock::monotonic_ns();
-    summary.samples_received += rec.drain(now);
+    // on the stepped clock the recorder runs last in each tick (`Phase::Record`), so it reads
+    // every sample of the tick; a lockstep failure still closes the file
+    let run = run_on_clock(
+        "tandem-record",
+        &dep,
+        &ports,
+        Phase::Record,
+        args.duration,
+        &signals,
+        &mut rec,
+    );
+    let stepped = dep.clock_mode().map_err(|e| e.to_string())? == ClockMode::Stepped;
+    let mut summary = match run {
+        Ok(s) => s,
+        Err(e) => {
+            done.store(true, Ordering::Release);
+            if let Ok(sink) = writer.join() {
+                let _ = sink.finish(&rec.counters.received, &rec.counters.queue_drops);
+            }
+            return Err(e);
+        }
+    };
+    // what arrived between the last cycle and the stop (stepped: nothing runs after the last tick)
+    if !stepped {
+        let now = tandem_runtime::clock::monotonic_ns();
+        summary.samples_received += rec.drain(now);
+    }
     done.store(true, Ordering::Release);
     let sink = writer
         .join()

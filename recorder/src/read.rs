@@ -36,7 +36,7 @@ pub struct Contents {
 }
 
 impl Contents {
-    /// Duration covered by the messages, s.
+    /// Duration covered by the messages (descriptors aside), s.
     pub fn span_s(&self) -> f64 {
         self.last_ns.saturating_sub(self.first_ns) as f64 * 1e-9
     }
@@ -89,8 +89,12 @@ pub fn scan(
                 };
                 any = true;
                 *c.counts.entry(topic.clone()).or_default() += 1;
-                c.first_ns = c.first_ns.min(header.log_time);
-                c.last_ns = c.last_ns.max(header.log_time);
+                // a latched descriptor is stamped once, before its sender's loop runs (on the
+                // wall clock even in a stepped run): it does not bound the run's span
+                if !is_topic(topic, "descriptor") {
+                    c.first_ns = c.first_ns.min(header.log_time);
+                    c.last_ns = c.last_ns.max(header.log_time);
+                }
                 if *w {
                     let value: Value = serde_json::from_slice(&data)
                         .map_err(|e| format!("{topic}: message is not JSON: {e}"))?;

@@ -10,14 +10,15 @@
 //! phase run in parallel and must not read each other's outputs. [`Phase::Io`] (plant, device
 //! shims, relay) samples and actuates: it reads what the controllers published in tick k−1 and
 //! publishes the states of tick k; [`Phase::Control`] (both `tandemd` sites) then reads those and
-//! publishes the commands and packets of tick k. Every sample is therefore read in a tick fixed by
+//! publishes the commands and packets of tick k; [`Phase::Record`] (the recorder, when there is
+//! one) last reads everything tick k published, so a stepped recording has every sample. Every sample is therefore read in a tick fixed by
 //! the protocol, never by scheduling: two runs give identical numbers.
 //!
 //! Services (`tandem/<deployment>/clock/…`):
 //!
 //! | service | pattern | writers → readers | carries |
 //! |---|---|---|---|
-//! | `clock/io`, `clock/control` | pub/sub + event | coordinator → the phase's participants | [`ClockTick`] (run tick k, or stop) |
+//! | `clock/io`, `clock/control`, `clock/record` | pub/sub + event | coordinator → the phase's participants | [`ClockTick`] (run tick k, or stop) |
 //! | `clock/ack` | pub/sub + event | participants → coordinator | [`ClockAck`] (hello, tick k done, leaving) |
 //!
 //! Failure handling: the coordinator gives every phase `ack_timeout` of wall time and checks, on
@@ -55,16 +56,19 @@ pub enum Phase {
     Io = 0,
     /// Controllers: read tick k's states, publish tick k's commands and packets.
     Control = 1,
+    /// The recorder: reads everything published in tick k (it publishes only its status).
+    Record = 2,
 }
 
 impl Phase {
     /// Every phase, in tick order.
-    pub const ALL: [Phase; 2] = [Phase::Io, Phase::Control];
+    pub const ALL: [Phase; 3] = [Phase::Io, Phase::Control, Phase::Record];
 
     fn service_tail(self) -> &'static str {
         match self {
             Phase::Io => "clock/io",
             Phase::Control => "clock/control",
+            Phase::Record => "clock/record",
         }
     }
     fn from_wire(v: u32) -> Option<Self> {

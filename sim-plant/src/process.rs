@@ -151,15 +151,29 @@ impl CommandGate {
 }
 
 /// Safe-state input: wheels stop, arm holds with gravity compensation and damping.
-pub fn safe_input(plant: &Plant) -> PlantInput {
+///
+/// The input is held over the cycle `dt` (zero-order hold), and a damper −D·v held over `dt` is
+/// unstable once D·dt/M_ii > 2: with D = `safe_damping` = 5 N·m·s/rad the Gen3 wrist links
+/// (M_ii ≈ 2e-4 kg·m², no rotor inertia in the model) would chatter at their torque limit. So each
+/// joint's damping is capped at half that limit, D_i = min(D, 0.5·M_ii/dt).
+pub fn safe_input(plant: &Plant, dt: f64) -> PlantInput {
     let g = plant.arm_gravity();
+    let m = plant.model.mass_matrix(&plant.q);
+    let damping = |i: usize| {
+        let cap = if dt > 0.0 {
+            0.5 * m[(i, i)] / dt
+        } else {
+            f64::INFINITY
+        };
+        plant.cfg.safe_damping.min(cap)
+    };
     let mut inp = PlantInput::default();
     for i in 0..7 {
-        let t = g[i] - plant.cfg.safe_damping * plant.v[4 + i];
+        let t = g[i] - damping(4 + i) * plant.v[4 + i];
         inp.arm_torque[i] = t.clamp(-GEN3_EFFORT_LIMITS[i], GEN3_EFFORT_LIMITS[i]);
     }
     for i in 0..4 {
-        inp.wheel_torque[i] = (-plant.cfg.safe_damping * plant.v[i]).clamp(
+        inp.wheel_torque[i] = (-damping(i) * plant.v[i]).clamp(
             -plant.cfg.wheel_torque_max_nm,
             plant.cfg.wheel_torque_max_nm,
         );
@@ -222,6 +236,8 @@ pub struct PlantProcess {
     truth: GroundTruth,
     seq: u64,
     max_dt_s: f64,
+    /// The nominal cycle period, s (what the safe hold is held over).
+    period_s: f64,
 }
 
 impl PlantProcess {
@@ -271,6 +287,7 @@ impl PlantProcess {
             truth: GroundTruth::zeroed(),
             seq: 0,
             max_dt_s: 5.0 / rate_hz,
+            period_s: 1.0 / rate_hz,
         })
     }
 }
@@ -284,7 +301,7 @@ impl CycleTask for PlantProcess {
         m.samples_rejected = self.gate.counters.commands_rejected;
         let in_safe = self.gate.update(c.now_ns, m);
         let input = if in_safe {
-            self.gate.last_safe = safe_input(&self.plant);
+            self.gate.last_safe = safe_input(&self.plant, self.period_s);
             self.gate.last_safe
         } else {
             self.gate.input

@@ -43,7 +43,11 @@ fn plant_step_does_not_allocate() {
                 }
                 gate.accept(&cmd, k * 1_000_000, &mut m);
                 let safe = gate.update(k * 1_000_000, &mut m);
-                let inp = if safe { safe_input(&plant) } else { gate.input };
+                let inp = if safe {
+                    safe_input(&plant, 1e-3)
+                } else {
+                    gate.input
+                };
                 plant.step(&inp, 1e-3);
                 let f = plant.ft.measure(&plant.f_ee);
                 fill_state(&mut plant, &mut state, &f);

@@ -243,11 +243,11 @@ fn every_process_kind_killed_or_stalled_is_detected_made_safe_and_recovers() {
         u(w, &["detect_age_max_ns"]) <= timeout + 2 * PERIOD_NS,
         "plant: {w}"
     );
-    // KNOWN DEFECT (issue 9, open): since the default deployment runs the seed000 laws, the
-    // plant's first command after a resume differs from its gravity-compensated hold by up to
-    // 1.5x a limit (joint-pd + the 0.5 s ramp met 0.25). Printed, not asserted, until fixed.
-    let resume = f(w, &["resume_torque_ratio_max"]);
-    eprintln!("KNOWN DEFECT: plant resume jump ratio {resume:.2} (target <= 0.25): {w}");
+    // no torque jump on resume: the first command after each safe period stays within a quarter
+    // of each joint's limit of the plant's gravity-compensated hold (the hold's damping is capped
+    // for the sampled loop, so the light wrist joints do not chatter at their limit meanwhile)
+    let plant_resume = f(w, &["resume_torque_ratio_max"]);
+    assert!(plant_resume <= 0.25, "plant: {w}");
     // the sites: teleop link lost within its budget (delay + margin) and re-activated; each
     // noticed its own stall and re-activated its law
     let l = summary(LOCAL);
@@ -293,6 +293,11 @@ fn every_process_kind_killed_or_stalled_is_detected_made_safe_and_recovers() {
         "faults injected: {n}, survived: {n}; process starts: {}\n",
         d.starts,
         n = rows.len()
+    ));
+    out.push_str(&format!(
+        "largest resume jump |τ − τ_hold|/τ_max: plant {plant_resume:.3}, phantom {:.3}, quanser {:.3} (bound 0.25)\n",
+        f(&summary("tandem-shim-phantom")["extra"]["watchdog"], &["resume_torque_ratio_max"]),
+        f(&summary("tandem-shim-quanser")["extra"]["watchdog"], &["resume_torque_ratio_max"]),
     ));
     // libtest captures print!; write to the process's stderr directly so CI shows the table
     let _ = std::io::stderr().write_all(out.as_bytes());

@@ -26,7 +26,12 @@ fn sixty_second_soak_with_delay_jitter_loss() {
         "--json",
     ]);
     let r = json(&out);
-    assert!(out.status.success(), "soak failed: {r:#}");
+    assert!(
+        out.status.success(),
+        "soak failed: {:#}\n--- stderr (tail) ---\n{}\n--- report ---\n{r:#}",
+        r["failures"],
+        tail(&String::from_utf8_lossy(&out.stderr), 60)
+    );
     assert_eq!(r["ok"], true, "{r:#}");
     assert_eq!(r["failures"].as_array().map(Vec::len), Some(0), "{r:#}");
     let procs = r["processes"].as_array().unwrap();
@@ -62,4 +67,10 @@ fn sixty_second_soak_with_delay_jitter_loss() {
         assert!((-1.0..=10.0).contains(&e), "{a}");
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The last `n` lines of `s`.
+fn tail(s: &str, n: usize) -> String {
+    let lines: Vec<&str> = s.lines().collect();
+    lines[lines.len().saturating_sub(n)..].join("\n")
 }
