@@ -8,7 +8,7 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use tandem_ipc::source;
-use tandem_recorder::tap::{open_all, Tap, TapCounters};
+use tandem_recorder::tap::{open_all, Backpressure, Tap, TapCounters};
 use tandem_recorder::writer::{self, McapSink};
 use tandem_recorder::{deployment_channels, Entry, DEFAULT_QUEUE};
 use tandem_runtime::config::ClockMode;
@@ -52,13 +52,14 @@ struct Recorder {
     counters: TapCounters,
     high_water: usize,
     status: StatusReporter,
+    backpressure: Backpressure,
 }
 
 impl Recorder {
     fn drain(&mut self, now_ns: u64) -> u64 {
         let mut n = 0;
         for t in self.taps.iter_mut() {
-            n += t.drain_into(now_ns, &self.queue, &mut self.counters);
+            n += t.drain_into(now_ns, &self.queue, self.backpressure, &mut self.counters);
         }
         self.high_water = self.high_water.max(self.queue.len());
         n
@@ -112,6 +113,7 @@ fn run(args: Args) -> Result<(), String> {
     let writer =
         writer::spawn(sink, Arc::clone(&queue), Arc::clone(&done)).map_err(|e| e.to_string())?;
 
+    let stepped = dep.clock_mode().map_err(|e| e.to_string())? == ClockMode::Stepped;
     let n = specs.len();
     let mut rec = Recorder {
         taps,
@@ -123,6 +125,11 @@ fn run(args: Args) -> Result<(), String> {
         high_water: 0,
         status: StatusReporter::open(&ports, "tandem-record", source::RECORDER)
             .map_err(|e| e.to_string())?,
+        backpressure: if stepped {
+            Backpressure::Wait
+        } else {
+            Backpressure::Drop
+        },
     };
     rec.status.record.lifecycle = tandem_ipc::lifecycle::ACTIVE;
     // below the controllers, and no memory locking: the queue is large and the writer grows
@@ -143,7 +150,6 @@ fn run(args: Args) -> Result<(), String> {
         &signals,
         &mut rec,
     );
-    let stepped = dep.clock_mode().map_err(|e| e.to_string())? == ClockMode::Stepped;
     let mut summary = match run {
         Ok(s) => s,
         Err(e) => {

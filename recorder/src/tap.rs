@@ -1,5 +1,7 @@
 //! The real-time side: one subscriber per channel, drained every cycle into the preallocated
-//! queue. A full queue drops the sample and counts it against its channel: never silent.
+//! queue. A full queue drops the sample and counts it against its channel: never silent. On the
+//! stepped clock ([`Backpressure::Wait`]) a full queue instead holds the recorder's tick until
+//! the writer made room: simulated time has no deadline, so the recording stays complete.
 
 use crate::channels::{ChannelSpec, Entry, Payload, PayloadKind};
 use crossbeam::queue::ArrayQueue;
@@ -16,10 +18,49 @@ pub struct TapCounters {
     pub queue_drops: Vec<u64>,
 }
 
+/// What a full queue does to a sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Backpressure {
+    /// Drop it and count it (the wall clock: the cycle must not wait).
+    Drop,
+    /// Wait for room, up to [`WAIT_LIMIT`], then drop and count it (the stepped clock).
+    Wait,
+}
+
+/// Longest wait for room in the queue with [`Backpressure::Wait`] (a stuck writer).
+pub const WAIT_LIMIT: std::time::Duration = std::time::Duration::from_secs(5);
+
+/// Pushes `e`, applying `bp` when the queue is full; false if the sample was dropped.
+fn push(queue: &ArrayQueue<Entry>, mut e: Entry, bp: Backpressure) -> bool {
+    let mut since: Option<std::time::Instant> = None;
+    loop {
+        match queue.push(e) {
+            Ok(()) => return true,
+            Err(back) => {
+                if bp == Backpressure::Drop {
+                    return false;
+                }
+                let t = *since.get_or_insert_with(std::time::Instant::now);
+                if t.elapsed() > WAIT_LIMIT {
+                    return false;
+                }
+                e = back;
+                std::thread::sleep(std::time::Duration::from_micros(100));
+            }
+        }
+    }
+}
+
 /// A channel's subscriber, type-erased.
 pub trait Tap {
     /// Moves every pending sample into `queue`; returns how many were received. No allocation.
-    fn drain_into(&mut self, now_ns: u64, queue: &ArrayQueue<Entry>, c: &mut TapCounters) -> u64;
+    fn drain_into(
+        &mut self,
+        now_ns: u64,
+        queue: &ArrayQueue<Entry>,
+        bp: Backpressure,
+        c: &mut TapCounters,
+    ) -> u64;
 }
 
 struct Typed<T: core::fmt::Debug + Copy + iceoryx2::prelude::ZeroCopySend + 'static> {
@@ -29,7 +70,13 @@ struct Typed<T: core::fmt::Debug + Copy + iceoryx2::prelude::ZeroCopySend + 'sta
 }
 
 impl<T: core::fmt::Debug + Copy + iceoryx2::prelude::ZeroCopySend + 'static> Tap for Typed<T> {
-    fn drain_into(&mut self, now_ns: u64, queue: &ArrayQueue<Entry>, c: &mut TapCounters) -> u64 {
+    fn drain_into(
+        &mut self,
+        now_ns: u64,
+        queue: &ArrayQueue<Entry>,
+        bp: Backpressure,
+        c: &mut TapCounters,
+    ) -> u64 {
         let (ch, wrap) = (self.channel, self.wrap);
         let i = ch as usize;
         let mut drops = 0;
@@ -39,7 +86,7 @@ impl<T: core::fmt::Debug + Copy + iceoryx2::prelude::ZeroCopySend + 'static> Tap
                 recv_ns: now_ns,
                 payload: wrap(*s),
             };
-            if queue.push(e).is_err() {
+            if !push(queue, e, bp) {
                 drops += 1;
             }
         });

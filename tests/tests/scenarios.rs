@@ -28,7 +28,16 @@ fn run_and_report(name: &str, secs: u32) -> (serde_json::Value, serde_json::Valu
     let d = secs.to_string();
     let cfg = config(name);
     let out = tandem(&[
-        "up", &cfg, "--clock", "stepped", "--duration", &d, "--name", &dep, "--record", &file,
+        "up",
+        &cfg,
+        "--clock",
+        "stepped",
+        "--duration",
+        &d,
+        "--name",
+        &dep,
+        "--record",
+        &file,
         "--json",
     ]);
     let up = json(&out);
@@ -37,7 +46,10 @@ fn run_and_report(name: &str, secs: u32) -> (serde_json::Value, serde_json::Valu
     let rd = dir.join("report").display().to_string();
     let out = tandem(&["report", &file, "--out", &rd, "--json"]);
     let rep = json(&out);
-    assert!(out.status.success(), "{name}: tandem report failed: {rep:#}");
+    assert!(
+        out.status.success(),
+        "{name}: tandem report failed: {rep:#}"
+    );
     // every cycle channel recorded in full: the stepped recorder loses nothing
     let rec = &process(&up, "tandem-record")["summary"]["extra"];
     assert_eq!(rec["queue_drops"], 0, "{name}: {rec:#}");
@@ -95,6 +107,28 @@ fn redundancy_scenarios_track_and_report() {
             ));
         }
     }
+}
+
+/// Scenario 1 on a frictionless arm (`config/redundancy-s1-frictionless.toml`): the laws track
+/// the desired trajectories to a fraction of a millimetre once the start transient is over, so
+/// the centimetres of `redundancy-s1` are the plant's joint friction, which Table I's gains and
+/// the law (no friction term) leave uncompensated.
+#[test]
+fn frictionless_scenario_1_tracks_to_a_fraction_of_a_millimetre() {
+    let (_, rep) = run_and_report("redundancy-s1-frictionless", 20);
+    let tr = &rep["table"]["tracking"];
+    let f = |k: &str| tr[k].as_f64().unwrap();
+    assert!(f("ee_error_max_second_half_mm") < 1.0, "{tr}");
+    assert!(f("mp_error_max_second_half_mm") < 1.0, "{tr}");
+    assert!(f("ee_error_max_mm") < 20.0, "{tr}");
+    note(format!(
+        "redundancy-s1-frictionless: EE max {:.1} mm (2nd half {:.2}), MP max {:.1} mm (2nd half {:.2}); mean H {:.4}",
+        f("ee_error_max_mm"),
+        f("ee_error_max_second_half_mm"),
+        f("mp_error_max_mm"),
+        f("mp_error_max_second_half_mm"),
+        rep["table"]["mean_h"].as_f64().unwrap()
+    ));
 }
 
 /// Sec. VI-C and VI-D: the door-opening teleoperation without and with delay (42 s: the

@@ -224,3 +224,166 @@ fn notify_reload_and_safe_stop_of_plant_and_robot_site() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+fn operator_deployment(name: &str, command_timeout_ms: &str, t1_ms: &str) -> String {
+    let scenario = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../config/scenarios/door-opening.toml")
+        .canonicalize()
+        .unwrap();
+    format!(
+        r#"name = "{name}"
+rate_hz = 1000.0
+[rt]
+mode = "off"
+[watchdog]
+device_timeout_ms = 3.0
+plant_timeout_ms = 3.0
+teleop_margin_ms = 50.0
+command_timeout_ms = {command_timeout_ms}
+[[device]]
+name = "phantom"
+model = "phantom"
+task = "primary"
+driver = "sim"
+[[device]]
+name = "quanser"
+model = "quanser"
+task = "secondary"
+driver = "sim"
+[scenario]
+file = "{}"
+[controller]
+law = "seed000"
+profile = "stable"
+[relay.t1]
+delay_ms = {t1_ms}
+[relay.t2]
+delay_ms = 70.0
+"#,
+        scenario.display()
+    )
+}
+
+/// The operator-site processes as services: both device shims, the relay and the local
+/// `tandemd` (no robot site: the teleop link stays lost, the law holds). The same protocol as
+/// above: READY=1 then keep-alives, SIGHUP applied (shim: `watchdog.command_timeout_ms`;
+/// relay: `[relay]`; local site: its timeouts, which depend on T1) and refused (an invalid file
+/// keeps the old values), SIGTERM: STOPPING=1 and exit 0 within 10 cycles.
+#[test]
+fn notify_reload_and_safe_stop_of_shims_relay_and_operator_site() {
+    let name = unique_name("service-op");
+    let dir: PathBuf = std::env::temp_dir().join(&name);
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("deployment.toml");
+    std::fs::write(&cfg, operator_deployment(&name, "5.0", "50.0")).unwrap();
+    let c = cfg.display().to_string();
+    let mut procs = vec![
+        Service::start(
+            "tandem-shim",
+            &["--config", &c, "--device", "phantom"],
+            &dir.join("phantom.sock"),
+        ),
+        Service::start(
+            "tandem-shim",
+            &["--config", &c, "--device", "quanser"],
+            &dir.join("quanser.sock"),
+        ),
+        Service::start("tandem-relay", &["--config", &c], &dir.join("relay.sock")),
+        Service::start(
+            "tandemd",
+            &["--config", &c, "--site", "local"],
+            &dir.join("local.sock"),
+        ),
+    ];
+    for s in procs.iter_mut() {
+        s.until("READY=1 and 3 WATCHDOG=1", |m| {
+            m.iter().filter(|m| m.contains("WATCHDOG=1")).count() >= 3
+        });
+        let ready = s.messages.iter().position(|m| m.contains("READY=1"));
+        let first_wd = s.messages.iter().position(|m| m.contains("WATCHDOG=1"));
+        assert!(ready.is_some() && ready < first_wd, "{:#?}", s.messages);
+    }
+    std::fs::write(&cfg, operator_deployment(&name, "6.0", "60.0")).unwrap();
+    for s in procs.iter_mut() {
+        s.signal(SIGHUP);
+        s.until("reload applied", |m| {
+            status_has(m, "reloads 1 applied, 0 refused")
+        });
+    }
+    std::fs::write(&cfg, operator_deployment(&name, "-1.0", "-1.0")).unwrap();
+    for s in procs.iter_mut() {
+        s.signal(SIGHUP);
+        s.until("reload refused", |m| {
+            status_has(m, "reloads 1 applied, 1 refused")
+        });
+        let n = s.count("WATCHDOG=1");
+        s.until("keep-alive after the refusal", |m| {
+            m.iter().filter(|m| m.contains("WATCHDOG=1")).count() > n
+        });
+    }
+    // SIGTERM in `tandem up`'s order: the site first, then the relay, then the shims
+    let mut summaries = Vec::new();
+    for mut s in procs.into_iter().rev() {
+        s.signal(SIGTERM);
+        s.until("STOPPING=1", |m| m.iter().any(|m| m.contains("STOPPING=1")));
+        let (code, summary) = s.finish();
+        assert_eq!(code, Some(0), "{summary:#}");
+        let svc = &summary["extra"]["service"];
+        assert_eq!(svc["reloads"], 1, "{svc:#}");
+        assert_eq!(svc["reload_refusals"], 1, "{svc:#}");
+        let stop = svc["stop"]["cycles"].as_u64().unwrap();
+        assert!((1..=10).contains(&stop), "stop took {stop} cycles: {svc:#}");
+        assert_eq!(svc["stop"]["safe_cycles"], svc["stop"]["cycles"], "{svc:#}");
+        assert_eq!(summary["cycle_allocations"], 0, "{summary:#}");
+        summaries.push(summary);
+    }
+    // the valid reload's values survived the refused one
+    let (relay, shims) = (&summaries[1], &summaries[2..]);
+    assert_eq!(relay["extra"]["t1_final_delay_ms"], 60.0, "{relay:#}");
+    for s in shims {
+        assert_eq!(s["extra"]["watchdog"]["timeout_ns"], 6_000_000, "{s:#}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The units of `config/systemd/` pass `systemd-analyze verify` (every key known, every value
+/// parsed, `ExecStart` executable: pointed at the binaries just built) with no message at all.
+#[test]
+fn systemd_units_verify_clean() {
+    let Ok(v) = Command::new("systemd-analyze").arg("--version").output() else {
+        eprintln!("systemd-analyze is not installed: the units were not verified");
+        return;
+    };
+    assert!(v.status.success());
+    let src = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../config/systemd");
+    let dir = std::env::temp_dir().join(unique_name("units"));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bins = format!("{}/", bin_dir().display());
+    let mut units = Vec::new();
+    for e in std::fs::read_dir(&src).unwrap().flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.ends_with(".service") || name.ends_with(".target") {
+            let text = std::fs::read_to_string(e.path()).unwrap();
+            assert!(
+                text.contains("/usr/local/bin/") || name.ends_with(".target"),
+                "{name}"
+            );
+            std::fs::write(dir.join(&name), text.replace("/usr/local/bin/", &bins)).unwrap();
+            units.push(name);
+        }
+    }
+    assert_eq!(units.len(), 5, "{units:?}"); // plant, relay, shim@, tandemd@, target
+    let out = Command::new("systemd-analyze")
+        .args(["verify", "--man=no"])
+        .args(&units)
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let msgs = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(out.status.success() && msgs.trim().is_empty(), "{msgs}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
