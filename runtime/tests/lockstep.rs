@@ -44,7 +44,8 @@ impl CycleTask for Probe {
         let seen = self.other.load(Ordering::SeqCst);
         let expected = match self.phase {
             Phase::Io => k - 1,
-            Phase::Control => k,
+            // Control sees Io's tick k; Record (watching Control) sees Control's tick k
+            Phase::Control | Phase::Record => k,
         };
         self.violations += u64::from(seen != expected);
         self.mine.store(k, Ordering::SeqCst);
@@ -87,7 +88,7 @@ fn every_participant_runs_every_tick_in_phase_order_at_simulated_time() {
     let d = dep("order");
     let mut c = Coordinator::open(
         &d,
-        &names(&["io", "ctl"]),
+        &names(&["io", "ctl", "rec"]),
         PERIOD_NS,
         Duration::from_secs(10),
     )
@@ -95,13 +96,20 @@ fn every_participant_runs_every_tick_in_phase_order_at_simulated_time() {
     let io_val = Arc::new(AtomicU64::new(0));
     let ctl_val = Arc::new(AtomicU64::new(0));
     let io = spawn_probe(&d, "io", Phase::Io, io_val.clone(), ctl_val.clone());
-    let ctl = spawn_probe(&d, "ctl", Phase::Control, ctl_val, io_val);
+    let ctl = spawn_probe(&d, "ctl", Phase::Control, ctl_val.clone(), io_val);
+    let rec = spawn_probe(
+        &d,
+        "rec",
+        Phase::Record,
+        Arc::new(AtomicU64::new(0)),
+        ctl_val,
+    );
     assert!(c
         .wait_for_participants(Duration::from_secs(10), &mut keep_going)
         .unwrap());
     let end = c.run(Some(500), &mut keep_going).unwrap();
     assert_eq!((end.ticks, end.stopped_early), (500, false));
-    for h in [io, ctl] {
+    for h in [io, ctl, rec] {
         let (probe, cycles, finished) = h.join().unwrap();
         assert_eq!(finished, Ok(()));
         // exactly the ticks run, no overrun, no extra cycle after the stop
