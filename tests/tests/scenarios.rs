@@ -131,12 +131,12 @@ fn frictionless_scenario_1_tracks_to_a_fraction_of_a_millimetre() {
     ));
 }
 
-/// Sec. VI-C and VI-D: the door-opening teleoperation without and with delay (42 s: the
-/// scripts have pushed the door open by then), reported as Table III.
+/// Sec. VI-C and VI-D: the door-opening teleoperation without and with delay, the whole 90 s of
+/// the deployment (the paper's runs took 78.7 s on average), reported as Table III.
 #[test]
 fn door_scenarios_open_the_door_and_report_table_iii() {
     for name in ["door-opening", "door-opening-delay"] {
-        let (up, rep) = run_and_report(name, 42);
+        let (up, rep) = run_and_report(name, 90);
         let t = &rep["table"];
         let door = t["door_angle_deg"].as_f64().unwrap();
         assert!(door > 30.0, "{name}: door {door}° ({t:#})");

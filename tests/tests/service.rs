@@ -102,6 +102,49 @@ impl Service {
         assert_eq!(unsafe { libc_kill(pid, sig) }, 0);
     }
 
+    /// READY=1, then three WATCHDOG=1 keep-alives (READY strictly first).
+    fn ready_and_alive(&mut self) {
+        self.until("READY=1 and 3 WATCHDOG=1", |m| {
+            m.iter().filter(|m| m.contains("WATCHDOG=1")).count() >= 3
+        });
+        let ready = self.messages.iter().position(|m| m.contains("READY=1"));
+        let first_wd = self.messages.iter().position(|m| m.contains("WATCHDOG=1"));
+        assert!(ready.is_some() && ready < first_wd, "{:#?}", self.messages);
+    }
+
+    /// SIGHUP, then the STATUS= line counting `applied` and `refused` reloads; after a refusal
+    /// the process must still be healthy (a fresh keep-alive).
+    fn reload(&mut self, applied: u32, refused: u32) {
+        self.signal(SIGHUP);
+        let text = format!("reloads {applied} applied, {refused} refused");
+        self.until(&text, |m| status_has(m, &text));
+        if refused > 0 {
+            let n = self.count("WATCHDOG=1");
+            self.until("keep-alive after the refusal", |m| {
+                m.iter().filter(|m| m.contains("WATCHDOG=1")).count() > n
+            });
+        }
+    }
+
+    /// SIGTERM: STOPPING=1, exit 0, a safe stop within 10 cycles (every one of them safe), one
+    /// applied and one refused reload, no allocation in a cycle. Returns the summary.
+    fn stop(mut self) -> serde_json::Value {
+        self.signal(SIGTERM);
+        self.until("STOPPING=1", |m| m.iter().any(|m| m.contains("STOPPING=1")));
+        let (code, summary) = self.finish();
+        assert_eq!(code, Some(0), "{summary:#}");
+        let svc = &summary["extra"]["service"];
+        assert_eq!(svc["reloads"], 1, "{svc:#}");
+        assert_eq!(svc["reload_refusals"], 1, "{svc:#}");
+        let stop = svc["stop"]["cycles"].as_u64().unwrap();
+        assert!((1..=10).contains(&stop), "stop took {stop} cycles: {svc:#}");
+        assert_eq!(svc["stop"]["safe_cycles"], svc["stop"]["cycles"], "{svc:#}");
+        assert_eq!(svc["notify"]["ready_sent"], true);
+        assert!(svc["notify"]["watchdogs"].as_u64().unwrap() >= 3, "{svc:#}");
+        assert_eq!(summary["cycle_allocations"], 0, "{summary:#}");
+        summary
+    }
+
     /// Waits for the exit; returns the exit code and the `TANDEM_SUMMARY` JSON.
     fn finish(mut self) -> (Option<i32>, serde_json::Value) {
         let out = self.child.stdout.take().unwrap();
@@ -151,68 +194,30 @@ fn notify_reload_and_safe_stop_of_plant_and_robot_site() {
 
     // READY=1 once running with valid inputs, then WATCHDOG=1 repeatedly with STATUS= lines
     for s in [&mut plant, &mut site] {
-        s.until("READY=1 and 3 WATCHDOG=1", |m| {
-            m.iter().filter(|m| m.contains("WATCHDOG=1")).count() >= 3
-        });
-        let ready = s.messages.iter().position(|m| m.contains("READY=1"));
-        let first_wd = s.messages.iter().position(|m| m.contains("WATCHDOG=1"));
-        assert!(ready.is_some() && ready < first_wd, "{:#?}", s.messages);
+        s.ready_and_alive();
         assert!(status_has(&s.messages, "running:"), "{:#?}", s.messages);
     }
-
-    // SIGHUP with a changed valid file: applied (count in the status line)
+    // SIGHUP with a changed valid file: applied (count in the status line); then with an
+    // invalid file: refused, old (reloaded) values kept, still running
     std::fs::write(&cfg, deployment(&name, "4.0", "6.0")).unwrap();
     for s in [&mut plant, &mut site] {
-        s.signal(SIGHUP);
-        s.until("reload applied", |m| {
-            status_has(m, "reloads 1 applied, 0 refused")
-        });
+        s.reload(1, 0);
     }
-    // SIGHUP with an invalid file: refused, old (reloaded) values kept, still running
     std::fs::write(&cfg, deployment(&name, "-1.0", "-1.0")).unwrap();
     for s in [&mut plant, &mut site] {
-        s.signal(SIGHUP);
-        s.until("reload refused", |m| {
-            status_has(m, "reloads 1 applied, 1 refused")
-        });
-        let n = s.count("WATCHDOG=1");
-        s.until("keep-alive after the refusal", |m| {
-            m.iter().filter(|m| m.contains("WATCHDOG=1")).count() > n
-        });
+        s.reload(1, 1);
     }
-
     // SIGTERM: STOPPING=1, safe outputs, exit 0 within 10 cycles (the robot site first, as
     // `tandem up` stops them)
-    let mut summaries = Vec::new();
-    for mut s in [site, plant] {
-        s.signal(SIGTERM);
-        s.until("STOPPING=1", |m| m.iter().any(|m| m.contains("STOPPING=1")));
-        let (code, summary) = s.finish();
-        assert_eq!(code, Some(0), "{summary:#}");
-        summaries.push(summary);
-    }
-    let (site, plant) = (&summaries[0], &summaries[1]);
-    for s in [site, plant] {
-        let svc = &s["extra"]["service"];
-        assert_eq!(svc["reloads"], 1, "{svc:#}");
-        assert_eq!(svc["reload_refusals"], 1, "{svc:#}");
-        let stop = svc["stop"]["cycles"].as_u64().unwrap();
-        assert!((1..=10).contains(&stop), "stop took {stop} cycles: {svc:#}");
-        assert_eq!(svc["notify"]["ready_sent"], true);
-        assert!(svc["notify"]["watchdogs"].as_u64().unwrap() >= 3, "{svc:#}");
-        assert_eq!(s["cycle_allocations"], 0, "{s:#}");
-    }
+    let (site, plant) = (site.stop(), plant.stop());
+    let (site, plant) = (&site, &plant);
     // every cycle after SIGTERM: the robot site sent its safe command (law inactive, zero
     // torques flagged SAFE_STATE)
     let svc = &site["extra"]["service"];
-    assert_eq!(svc["stop"]["safe_cycles"], svc["stop"]["cycles"], "{svc:#}");
     assert!(
         site["extra"]["outputs"]["sent_safe"].as_u64().unwrap()
             >= svc["stop"]["cycles"].as_u64().unwrap()
     );
-    // the plant then held its safe state (its command stream said SAFE_STATE, then ended)
-    let svc = &plant["extra"]["service"];
-    assert_eq!(svc["stop"]["safe_cycles"], svc["stop"]["cycles"], "{svc:#}");
     // the valid reload's values survived the refused one
     assert_eq!(
         site["extra"]["watchdog"]["plant"]["timeout_ns"], 4_000_000,
@@ -296,47 +301,18 @@ fn notify_reload_and_safe_stop_of_shims_relay_and_operator_site() {
         ),
     ];
     for s in procs.iter_mut() {
-        s.until("READY=1 and 3 WATCHDOG=1", |m| {
-            m.iter().filter(|m| m.contains("WATCHDOG=1")).count() >= 3
-        });
-        let ready = s.messages.iter().position(|m| m.contains("READY=1"));
-        let first_wd = s.messages.iter().position(|m| m.contains("WATCHDOG=1"));
-        assert!(ready.is_some() && ready < first_wd, "{:#?}", s.messages);
+        s.ready_and_alive();
     }
     std::fs::write(&cfg, operator_deployment(&name, "6.0", "60.0")).unwrap();
     for s in procs.iter_mut() {
-        s.signal(SIGHUP);
-        s.until("reload applied", |m| {
-            status_has(m, "reloads 1 applied, 0 refused")
-        });
+        s.reload(1, 0);
     }
     std::fs::write(&cfg, operator_deployment(&name, "-1.0", "-1.0")).unwrap();
     for s in procs.iter_mut() {
-        s.signal(SIGHUP);
-        s.until("reload refused", |m| {
-            status_has(m, "reloads 1 applied, 1 refused")
-        });
-        let n = s.count("WATCHDOG=1");
-        s.until("keep-alive after the refusal", |m| {
-            m.iter().filter(|m| m.contains("WATCHDOG=1")).count() > n
-        });
+        s.reload(1, 1);
     }
     // SIGTERM in `tandem up`'s order: the site first, then the relay, then the shims
-    let mut summaries = Vec::new();
-    for mut s in procs.into_iter().rev() {
-        s.signal(SIGTERM);
-        s.until("STOPPING=1", |m| m.iter().any(|m| m.contains("STOPPING=1")));
-        let (code, summary) = s.finish();
-        assert_eq!(code, Some(0), "{summary:#}");
-        let svc = &summary["extra"]["service"];
-        assert_eq!(svc["reloads"], 1, "{svc:#}");
-        assert_eq!(svc["reload_refusals"], 1, "{svc:#}");
-        let stop = svc["stop"]["cycles"].as_u64().unwrap();
-        assert!((1..=10).contains(&stop), "stop took {stop} cycles: {svc:#}");
-        assert_eq!(svc["stop"]["safe_cycles"], svc["stop"]["cycles"], "{svc:#}");
-        assert_eq!(summary["cycle_allocations"], 0, "{summary:#}");
-        summaries.push(summary);
-    }
+    let summaries: Vec<serde_json::Value> = procs.into_iter().rev().map(Service::stop).collect();
     // the valid reload's values survived the refused one
     let (relay, shims) = (&summaries[1], &summaries[2..]);
     assert_eq!(relay["extra"]["t1_final_delay_ms"], 60.0, "{relay:#}");

@@ -16,8 +16,8 @@ const PROCESSES: [&str; 6] = [
     "tandemd-local",
 ];
 
-/// Simulated seconds of each run.
-const SIM_S: u64 = 20;
+/// Simulated seconds of each run: the default deployment's whole door task.
+const SIM_S: u64 = 90;
 
 fn stepped_run(tag: &str) -> serde_json::Value {
     let name = unique_name(tag);
@@ -50,10 +50,16 @@ fn recorded(r: &serde_json::Value) -> Vec<(String, serde_json::Value)> {
             "watchdog_trips",
             "input_age_ns",
             "duration_s",
-            "extra",
         ] {
             v.push((format!("{name}.{key}"), s[key].clone()));
         }
+        // everything in extra but the service's notification counts: the sd_notify thread
+        // reports on the wall clock (STATUS= at ~1 Hz), not on simulated time
+        let mut extra = s["extra"].clone();
+        if let Some(e) = extra.as_object_mut() {
+            e.remove("service");
+        }
+        v.push((format!("{name}.extra"), extra));
     }
     for key in ["relay_t1", "relay_t2"] {
         v.push((key.to_owned(), r[key].clone()));
@@ -98,6 +104,17 @@ fn stepped_default_deployment_is_lockstep_and_reproducible() {
         assert_eq!(
             plant["sim_time_s"].as_f64().map(f64::round),
             Some(SIM_S as f64)
+        );
+        // the door task succeeded (the same way in both runs, checked below)
+        let door = plant["door_angle_max_rad"].as_f64().unwrap().to_degrees();
+        assert!(door > 30.0, "door {door}°: {plant}");
+        assert_eq!(plant["collisions"], 0, "{plant}");
+        // how fast, for the log only (never asserted: a loaded machine is slower)
+        let l = &r["lockstep"];
+        eprintln!(
+            "stepped {SIM_S} s door task: {:.1} s wall ({:.1}x real time), door {door:.1}°",
+            l["wall_s"].as_f64().unwrap(),
+            l["speedup"].as_f64().unwrap()
         );
     }
     // the two runs recorded the same numbers, digest by digest
