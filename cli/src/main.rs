@@ -37,6 +37,9 @@ enum Cmd {
         /// Record every channel to an MCAP file (default: <deployment>-<unix time>.mcap).
         #[arg(long, num_args = 0..=1, default_missing_value = "", value_name = "PATH")]
         record: Option<PathBuf>,
+        /// With --record: start a new file every SECS seconds (run.mcap, run-001.mcap, …).
+        #[arg(long, value_name = "SECS")]
+        record_split: Option<f64>,
         /// Time base, overriding the file's `clock`: wall (real time) or stepped (the whole
         /// deployment in lockstep by simulated time, as fast as it goes; --duration is simulated).
         #[arg(long, value_name = "wall|stepped")]
@@ -87,6 +90,9 @@ enum Cmd {
         /// Seconds between checkpoint lines in the log.
         #[arg(long, default_value_t = 60.0)]
         checkpoint: f64,
+        /// Seconds of recording per file (a soak of hours is a series of MCAP files).
+        #[arg(long, default_value_t = 600.0)]
+        split: f64,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
@@ -212,6 +218,7 @@ fn run(cli: Cli) -> Result<bool, String> {
             json: as_json,
             name,
             record,
+            record_split,
             clock,
         } => {
             let stop = stop_flag()?;
@@ -221,6 +228,7 @@ fn run(cli: Cli) -> Result<bool, String> {
                 name,
                 bin_dir: None,
                 record,
+                record_split_s: record_split,
                 clock,
             };
             let report = up::up(&opts, &stop)?;
@@ -279,6 +287,7 @@ fn run(cli: Cli) -> Result<bool, String> {
             name,
             out,
             checkpoint,
+            split,
             quiet,
             json: as_json,
         } => {
@@ -291,6 +300,7 @@ fn run(cli: Cli) -> Result<bool, String> {
                 bin_dir: None,
                 out_dir: out,
                 checkpoint_s: checkpoint,
+                split_s: split,
                 progress: !quiet,
             };
             let r = soak::soak(&opts, stop)?;

@@ -333,6 +333,8 @@ struct Signals {
     delay_t1: Series,
     delay_t2: Series,
     collisions: Option<u64>,
+    /// Sequence number of the first robot packet (1: the recording holds the law's start).
+    first_t2_seq: Option<u64>,
 }
 
 const TOPICS: [&str; 6] = [
@@ -362,6 +364,9 @@ impl Signals {
             push(&mut self.f_1h, t, ch(0, "f"));
             push(&mut self.x_2lo, t, ch(1, "x"));
         } else if is_topic(topic, "teleop/t2/tx") {
+            if self.first_t2_seq.is_none() {
+                self.first_t2_seq = v.pointer("/header/seq").and_then(Value::as_u64);
+            }
             push(&mut self.x_ee, t, ch(0, "x"));
             push(&mut self.xd_ee, t, ch(0, "xd"));
             push(&mut self.f_ee, t, ch(0, "f"));
@@ -586,6 +591,7 @@ fn report(rec: &Contents, sig: Signals, file: &str, out_dir: &Path) -> Result<Re
         delay_t1: d1,
         delay_t2: d2,
         collisions,
+        first_t2_seq,
     } = sig.finish(rec.first_ns as f64 * 1e-9, &k);
 
     let mut table = Table::default();
@@ -671,7 +677,17 @@ fn report(rec: &Contents, sig: Signals, file: &str, out_dir: &Path) -> Result<Re
         )?;
     }
     // Figs. 3/5/6: tracking runs against the desired trajectories; otherwise the trajectories
-    let track = tracking_scenario(rec).and_then(|(n, sc)| tracking(n, &sc, &x_ee, &x_mp));
+    // the law's clock starts at its first packet: only a recording that holds it (a later file
+    // of a split recording does not) can be set against the desired trajectories
+    let scenario = tracking_scenario(rec);
+    if scenario.is_some() && first_t2_seq != Some(1) {
+        notes.push(
+            "tracking run recorded from after the law's start: no desired trajectories".into(),
+        );
+    }
+    let track = scenario
+        .filter(|_| first_t2_seq == Some(1))
+        .and_then(|(n, sc)| tracking(n, &sc, &x_ee, &x_mp));
     if let Some((panels, row)) = track {
         table.tracking = Some(row);
         draw(

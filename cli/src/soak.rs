@@ -112,6 +112,8 @@ pub struct SoakOptions {
     pub out_dir: PathBuf,
     /// Seconds between checkpoints in the log.
     pub checkpoint_s: f64,
+    /// Seconds of recording per MCAP file.
+    pub split_s: f64,
     /// Show the progress bar.
     pub progress: bool,
 }
@@ -178,6 +180,8 @@ pub struct SoakReport {
     pub min_recorded_ratio: f64,
     pub queue_drops: u64,
     pub recording: Option<String>,
+    /// Every file of the recording, in order (`--split` seconds each).
+    pub recording_files: Vec<String>,
     pub checkpoints: Vec<Checkpoint>,
     /// cyclictest run alongside (as scripts/rt-baseline.sh runs it), when rt-tests is installed.
     pub cyclictest: Option<serde_json::Value>,
@@ -399,6 +403,7 @@ pub fn soak(opts: &SoakOptions, stop: Arc<AtomicBool>) -> Result<SoakReport, Str
         name: None,
         bin_dir: opts.bin_dir.clone(),
         record: Some(record),
+        record_split_s: Some(opts.split_s),
         clock: None,
     };
     let stop_up = Arc::clone(&stop);
@@ -629,6 +634,10 @@ fn summarise(
         min_recorded_ratio: min_ratio,
         queue_drops,
         recording: r.recording.clone(),
+        recording_files: recorder
+            .and_then(|s| s.extra.get("files"))
+            .and_then(|v| serde_json::from_value(v.clone()).ok())
+            .unwrap_or_default(),
         checkpoints,
         cyclictest,
         ok: failures.is_empty(),
@@ -689,7 +698,12 @@ pub fn render(r: &SoakReport) -> String {
         "recorded vs sent: min ratio {:.4} (teleop rx excluded: relay loss), queue drops {}",
         r.min_recorded_ratio, r.queue_drops
     );
-    if let Some(f) = &r.recording {
+    if r.recording_files.len() > 1 {
+        let _ = writeln!(s, "recording: {} files", r.recording_files.len());
+        for f in &r.recording_files {
+            let _ = writeln!(s, "  {f}");
+        }
+    } else if let Some(f) = &r.recording {
         let _ = writeln!(s, "recording: {f}");
     }
     if r.cyclictest.is_some() {

@@ -37,6 +37,8 @@ pub struct UpOptions {
     pub clock: Option<String>,
     /// Record every channel to this MCAP file (`tandem-record`, started first, stopped last).
     pub record: Option<PathBuf>,
+    /// With `record`: start a new file every this many seconds (`tandem-record --split-s`).
+    pub record_split_s: Option<f64>,
 }
 
 /// One supervised process in the report.
@@ -332,7 +334,8 @@ pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
     let cfg = file.display().to_string();
     let duration = opts.duration_s.or(dep.duration_s);
     let record = opts.record.as_deref().map(|p| record_path(p, &dep.name));
-    let result = run_processes(&dep, &bins, &cfg, duration, stop, record.as_deref());
+    let split = opts.record_split_s;
+    let result = run_processes(&dep, &bins, &cfg, duration, stop, record.as_deref(), split);
     let _ = std::fs::remove_file(&file);
     if opts.config.is_none() {
         let _ = std::fs::remove_dir_all(&dir);
@@ -385,12 +388,13 @@ fn run_processes(
     duration_s: Option<f64>,
     stop: &AtomicBool,
     record: Option<&Path>,
+    split_s: Option<f64>,
 ) -> Result<(Vec<Proc>, f64, Option<LockstepReport>), String> {
     let mut stepped = Stepped::open(dep, record.is_some())?;
     let mut procs: Vec<Proc> = Vec::new();
     let start_all = |procs: &mut Vec<Proc>, stepped: &mut Option<Stepped>| -> Result<(), String> {
         if let Some(out) = record {
-            start_recorder(procs, bins, cfg, out)?;
+            start_recorder(procs, bins, cfg, out, split_s)?;
             joined(procs, stepped)?;
         }
         procs.push(spawn(
@@ -521,14 +525,21 @@ const RECORDER_READY: Duration = Duration::from_secs(10);
 
 /// Starts `tandem-record` and waits until it has subscribed to every channel (it creates the
 /// file after), so the recording starts with the first sample of every process.
-fn start_recorder(procs: &mut Vec<Proc>, bins: &Path, cfg: &str, out: &Path) -> Result<(), String> {
+fn start_recorder(
+    procs: &mut Vec<Proc>,
+    bins: &Path,
+    cfg: &str,
+    out: &Path,
+    split_s: Option<f64>,
+) -> Result<(), String> {
     let _ = std::fs::remove_file(out);
     let out_s = out.display().to_string();
-    procs.push(spawn(
-        &bins.join("tandem-record"),
-        "tandem-record",
-        &["--config", cfg, "--out", &out_s],
-    )?);
+    let split = split_s.map(|s| s.to_string());
+    let mut args = vec!["--config", cfg, "--out", &out_s];
+    if let Some(s) = &split {
+        args.extend(["--split-s", s]);
+    }
+    procs.push(spawn(&bins.join("tandem-record"), "tandem-record", &args)?);
     let t = Instant::now();
     while !out.exists() {
         if procs.last_mut().is_some_and(poll_exit) || t.elapsed() > RECORDER_READY {

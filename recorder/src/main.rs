@@ -40,6 +40,10 @@ struct Args {
     /// Queue capacity between the loop and the writer thread, samples.
     #[arg(long, default_value_t = DEFAULT_QUEUE)]
     queue: usize,
+    /// Start a new file every this many seconds (`run.mcap`, `run-001.mcap`, …; default: one
+    /// file).
+    #[arg(long)]
+    split_s: Option<f64>,
 }
 
 fn main() -> ExitCode {
@@ -107,7 +111,11 @@ fn run(args: Args) -> Result<(), String> {
     if let Some(parent) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
     }
-    let sink = McapSink::create(&args.out, &specs, &meta).map_err(|e| e.to_string())?;
+    if let Some(s) = args.split_s.filter(|s| !(s.is_finite() && *s >= 1.0)) {
+        return Err(format!("--split-s = {s}: at least 1 s"));
+    }
+    let sink =
+        McapSink::create(&args.out, &specs, &meta, args.split_s).map_err(|e| e.to_string())?;
     let queue = Arc::new(ArrayQueue::new(args.queue));
     let done = Arc::new(AtomicBool::new(false));
     let writer =
@@ -169,15 +177,24 @@ fn run(args: Args) -> Result<(), String> {
     let sink = writer
         .join()
         .map_err(|_| "the writer thread panicked".to_string())?;
+    let files: Vec<String> = sink
+        .files()
+        .iter()
+        .map(|f| f.display().to_string())
+        .collect();
     let stats = sink
         .finish(&rec.counters.received, &rec.counters.queue_drops)
         .map_err(|e| e.to_string())?;
     let drops: u64 = stats.iter().map(|s| s.queue_drops).sum();
-    let bytes = std::fs::metadata(&args.out).map(|m| m.len()).unwrap_or(0);
+    let bytes: u64 = files
+        .iter()
+        .map(|f| std::fs::metadata(f).map_or(0, |m| m.len()))
+        .sum();
     summary
         .extra
         .insert("file".into(), args.out.display().to_string().into());
     summary.extra.insert("bytes".into(), bytes.into());
+    summary.extra.insert("files".into(), files.into());
     summary
         .extra
         .insert("queue_capacity".into(), args.queue.into());

@@ -1,15 +1,21 @@
 //! The non-real-time side: a thread that empties the queue into an MCAP file (JSON-schema
 //! channels, JSON messages; topic = service name, log_time = sender stamp, publish_time =
 //! receive time) and counts what it wrote per channel.
+//!
+//! With a split interval (`tandem-record --split-s`, for soaks of hours) the recording is a
+//! series of files, `run.mcap`, `run-001.mcap`, `run-002.mcap`, …: a new one starts when a
+//! message's stamp is the interval past the first stamp of the current file. Every file is a
+//! complete MCAP on its own (deployment metadata, schemas, channels, its own counts in
+//! `tandem.recorder`); the exit summary gives the counts over all of them.
 
-use crate::channels::{ChannelSpec, Entry};
+use crate::channels::{ChannelSpec, Entry, Payload};
 use crate::json;
 use crossbeam::queue::ArrayQueue;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
@@ -90,11 +96,27 @@ impl Channel {
     }
 }
 
-/// The open file and its channels.
-pub struct McapSink {
+/// One open file of the recording and its channels' counts.
+struct Segment {
     writer: mcap::Writer<BufWriter<File>>,
     channels: Vec<Channel>,
+    /// First sender stamp written to this file.
+    first_stamp_ns: Option<u64>,
+}
+
+/// The recording: the open file, the counts over every file, and what a new file needs.
+pub struct McapSink {
+    seg: Segment,
+    /// Counts over the whole recording (all files).
+    totals: Vec<Channel>,
     buf: String,
+    path: PathBuf,
+    specs: Vec<ChannelSpec>,
+    deployment: BTreeMap<String, String>,
+    split_ns: Option<u64>,
+    files: Vec<PathBuf>,
+    /// The last descriptor of each channel, repeated at the start of every new file.
+    latched: Vec<Option<Entry>>,
 }
 
 /// Why the recording could not be written.
@@ -108,9 +130,42 @@ impl core::fmt::Display for SinkError {
 }
 impl std::error::Error for SinkError {}
 
-impl McapSink {
+/// The path of file `index` of a recording at `path`: `path` itself for 0, else
+/// `<stem>-<index:03>.<ext>` beside it.
+pub fn segment_path(path: &Path, index: usize) -> PathBuf {
+    if index == 0 {
+        return path.to_path_buf();
+    }
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let name = match path.extension() {
+        Some(ext) => format!("{stem}-{index:03}.{}", ext.to_string_lossy()),
+        None => format!("{stem}-{index:03}"),
+    };
+    path.with_file_name(name)
+}
+
+fn new_channels(specs: &[ChannelSpec], ids: &[u16]) -> Vec<Channel> {
+    specs
+        .iter()
+        .zip(ids)
+        .map(|(s, &id)| Channel {
+            id,
+            stats: ChannelStats {
+                topic: s.topic.clone(),
+                rate_hz: s.rate_hz.unwrap_or(0.0),
+                ..Default::default()
+            },
+            seqs: Vec::new(),
+        })
+        .collect()
+}
+
+impl Segment {
     /// Creates `path` and declares one schema per payload type and one channel per spec.
-    pub fn create(
+    fn create(
         path: &Path,
         specs: &[ChannelSpec],
         deployment: &BTreeMap<String, String>,
@@ -131,7 +186,7 @@ impl McapSink {
                 metadata: deployment.clone(),
             })
             .map_err(|x| e("metadata", &x))?;
-        let mut channels = Vec::with_capacity(specs.len());
+        let mut ids = Vec::with_capacity(specs.len());
         for s in specs {
             let schema = json::schema(s.payload).to_string();
             let sid = writer
@@ -139,48 +194,139 @@ impl McapSink {
                 .map_err(|x| e("schema", &x))?;
             let mut meta = BTreeMap::new();
             meta.insert("qos".into(), format!("{:?}", s.qos));
-            let id = writer
-                .add_channel(sid, &s.topic, "json", &meta)
-                .map_err(|x| e("channel", &x))?;
-            channels.push(Channel {
-                id,
-                stats: ChannelStats {
-                    topic: s.topic.clone(),
-                    rate_hz: s.rate_hz.unwrap_or(0.0),
-                    ..Default::default()
-                },
-                seqs: Vec::new(),
-            });
+            ids.push(
+                writer
+                    .add_channel(sid, &s.topic, "json", &meta)
+                    .map_err(|x| e("channel", &x))?,
+            );
         }
         Ok(Self {
             writer,
-            channels,
-            buf: String::with_capacity(4096),
+            channels: new_channels(specs, &ids),
+            first_stamp_ns: None,
         })
     }
 
-    /// Writes one entry.
-    pub fn write(&mut self, e: &Entry) {
-        let Some(ch) = self.channels.get_mut(e.channel as usize) else {
-            return;
-        };
+    /// Stores `stats` as the file's `tandem.recorder` metadata and closes it.
+    fn close(mut self, stats: &[ChannelStats]) -> Result<(), SinkError> {
+        let text = serde_json::to_string(stats).map_err(|e| SinkError(e.to_string()))?;
+        let mut meta = BTreeMap::new();
+        meta.insert("json".into(), text);
+        self.writer
+            .write_metadata(&mcap::records::Metadata {
+                name: META_RECORDER.into(),
+                metadata: meta,
+            })
+            .map_err(|e| SinkError(format!("metadata: {e}")))?;
+        self.writer
+            .finish()
+            .map(|_| ())
+            .map_err(|e| SinkError(format!("finish: {e}")))
+    }
+
+    fn stats(&self) -> Vec<ChannelStats> {
+        self.channels.iter().map(|c| c.stats.clone()).collect()
+    }
+}
+
+impl McapSink {
+    /// Creates `path` (the first file of the recording). `split_s`: start a new file every
+    /// that many seconds of sender stamps (`None`: one file).
+    pub fn create(
+        path: &Path,
+        specs: &[ChannelSpec],
+        deployment: &BTreeMap<String, String>,
+        split_s: Option<f64>,
+    ) -> Result<Self, SinkError> {
+        let seg = Segment::create(path, specs, deployment)?;
+        let ids: Vec<u16> = seg.channels.iter().map(|c| c.id).collect();
+        Ok(Self {
+            totals: new_channels(specs, &ids),
+            seg,
+            buf: String::with_capacity(4096),
+            path: path.to_path_buf(),
+            specs: specs.to_vec(),
+            deployment: deployment.clone(),
+            split_ns: split_s.map(|s| (s * 1e9).max(1.0) as u64),
+            files: vec![path.to_path_buf()],
+            latched: vec![None; specs.len()],
+        })
+    }
+
+    /// The files written so far, in order.
+    pub fn files(&self) -> &[PathBuf] {
+        &self.files
+    }
+
+    /// Closes the current file and opens the next one.
+    fn rotate(&mut self) -> Result<(), SinkError> {
+        let next = segment_path(&self.path, self.files.len());
+        let seg = Segment::create(&next, &self.specs, &self.deployment)?;
+        let old = std::mem::replace(&mut self.seg, seg);
+        let stats = old.stats();
+        old.close(&stats)?;
+        self.files.push(next);
+        // each file stands alone: it starts with the latched descriptors
+        for e in self.latched.clone().into_iter().flatten() {
+            self.write_to_segment(&e);
+        }
+        Ok(())
+    }
+
+    /// Writes `e` into the current file only (its own counts).
+    fn write_to_segment(&mut self, e: &Entry) -> bool {
         let h = *e.payload.header();
         json::encode(&e.payload, &mut self.buf);
+        let ch = &mut self.seg.channels[e.channel as usize];
         let header = mcap::records::MessageHeader {
             channel_id: ch.id,
             sequence: h.seq as u32,
             log_time: h.stamp_ns,
             publish_time: e.recv_ns,
         };
-        match self
+        let ok = self
+            .seg
             .writer
             .write_to_known_channel(&header, self.buf.as_bytes())
-        {
-            Ok(()) => {
-                ch.account(h.source_id, h.seq, h.stamp_ns);
-                ch.stats.recorded += 1;
+            .is_ok();
+        if ok {
+            ch.account(h.source_id, h.seq, h.stamp_ns);
+            ch.stats.recorded += 1;
+        } else {
+            ch.stats.write_errors += 1;
+        }
+        ok
+    }
+
+    /// Writes one entry.
+    pub fn write(&mut self, e: &Entry) {
+        let i = e.channel as usize;
+        if i >= self.totals.len() {
+            return;
+        }
+        let h = *e.payload.header();
+        // a latched descriptor is stamped once, before its sender's loop (on the wall clock
+        // even in a stepped run): it does not drive the split, and every new file repeats it
+        if matches!(e.payload, Payload::Descriptor(_)) {
+            self.latched[i] = Some(*e);
+        } else {
+            if let (Some(split), Some(first)) = (self.split_ns, self.seg.first_stamp_ns) {
+                if h.stamp_ns >= first.saturating_add(split) {
+                    if let Err(err) = self.rotate() {
+                        tracing::error!("{err}; recording on in {}", self.path.display());
+                        self.split_ns = None;
+                    }
+                }
             }
-            Err(_) => ch.stats.write_errors += 1,
+            self.seg.first_stamp_ns.get_or_insert(h.stamp_ns);
+        }
+        let ok = self.write_to_segment(e);
+        let t = &mut self.totals[i];
+        if ok {
+            t.account(h.source_id, h.seq, h.stamp_ns);
+            t.stats.recorded += 1;
+        } else {
+            t.stats.write_errors += 1;
         }
     }
 
@@ -201,36 +347,31 @@ impl McapSink {
         }
     }
 
-    /// Per-channel counts so far.
+    /// Per-channel counts over the whole recording so far.
     pub fn stats(&self) -> Vec<ChannelStats> {
-        self.channels.iter().map(|c| c.stats.clone()).collect()
+        self.totals.iter().map(|c| c.stats.clone()).collect()
     }
 
-    /// Adds the loop's counts (`received`, `queue_drops` per channel), stores the final counts
-    /// as metadata and closes the file. Returns the counts.
+    /// Adds the loop's counts (`received`, `queue_drops` per channel, over the whole recording),
+    /// stores them with the last file's own counts as its metadata (a one-file recording: the
+    /// totals) and closes it. Returns the counts over the whole recording.
     pub fn finish(
         mut self,
         received: &[u64],
         queue_drops: &[u64],
     ) -> Result<Vec<ChannelStats>, SinkError> {
-        for (i, c) in self.channels.iter_mut().enumerate() {
+        for (i, c) in self.totals.iter_mut().enumerate() {
             c.stats.received = received.get(i).copied().unwrap_or(0);
             c.stats.queue_drops = queue_drops.get(i).copied().unwrap_or(0);
         }
-        let stats = self.stats();
-        let text = serde_json::to_string(&stats).map_err(|e| SinkError(e.to_string()))?;
-        let mut meta = BTreeMap::new();
-        meta.insert("json".into(), text);
-        self.writer
-            .write_metadata(&mcap::records::Metadata {
-                name: META_RECORDER.into(),
-                metadata: meta,
-            })
-            .map_err(|e| SinkError(format!("metadata: {e}")))?;
-        self.writer
-            .finish()
-            .map_err(|e| SinkError(format!("finish: {e}")))?;
-        Ok(stats)
+        let totals = self.stats();
+        let last = if self.files.len() == 1 {
+            totals.clone()
+        } else {
+            self.seg.stats()
+        };
+        self.seg.close(&last)?;
+        Ok(totals)
     }
 }
 
@@ -247,4 +388,19 @@ pub fn spawn(
             sink
         })
         .map_err(|e| SinkError(format!("cannot start the writer thread: {e}")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::segment_path;
+    use std::path::{Path, PathBuf};
+
+    #[test]
+    fn split_files_are_numbered_beside_the_first() {
+        let p = Path::new("out/run.mcap");
+        assert_eq!(segment_path(p, 0), PathBuf::from("out/run.mcap"));
+        assert_eq!(segment_path(p, 1), PathBuf::from("out/run-001.mcap"));
+        assert_eq!(segment_path(p, 12), PathBuf::from("out/run-012.mcap"));
+        assert_eq!(segment_path(Path::new("run"), 3), PathBuf::from("run-003"));
+    }
 }

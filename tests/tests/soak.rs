@@ -22,6 +22,8 @@ fn sixty_second_soak_with_delay_jitter_loss() {
         &d,
         "--checkpoint",
         "10",
+        "--split",
+        "25",
         "--quiet",
         "--json",
     ]);
@@ -66,6 +68,34 @@ fn sixty_second_soak_with_delay_jitter_loss() {
         let e = a["error_ms"].as_f64().unwrap();
         assert!((-1.0..=10.0).contains(&e), "{a}");
     }
+    // the recording is split every 25 s: three complete files whose messages add up to what
+    // the recorder counted
+    let files: Vec<&str> = r["recording_files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f.as_str().unwrap())
+        .collect();
+    assert_eq!(files.len(), 3, "{files:?}");
+    let mut state_messages = 0;
+    for f in &files {
+        let out = tandem(&["export", f, "--list", "--json"]);
+        assert!(
+            out.status.success(),
+            "{f}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let list = json(&out);
+        state_messages += list
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["topic"].as_str().unwrap().ends_with("plant/state"))
+            .unwrap()["messages"]
+            .as_u64()
+            .unwrap();
+    }
+    assert_eq!(state_messages as f64, recorded("plant/state"), "{files:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
