@@ -135,25 +135,67 @@ impl Svc<'_> {
     }
 }
 
-fn run_local<C: OperatorController>(
+/// What running either site as a service needs of it.
+trait SiteProcess: tandem_runtime::CycleTask + Sized {
+    /// Process name (`tandemd-local`, `tandemd-remote`).
+    const NAME: &'static str;
+    /// The law runs: READY=1 the first time; while it does not, every output is the safe one.
+    fn law_active(&self) -> bool;
+    /// Applies a SIGHUP reload at a cycle boundary (`Err`: nothing changed).
+    fn apply_reload(&mut self, r: SiteReload) -> Result<String, String>;
+    /// Adds the site's figures to its exit summary.
+    fn summarize(&self, s: &mut ProcessSummary);
+}
+
+impl<C: OperatorController> SiteProcess for LocalSite<C> {
+    const NAME: &'static str = "tandemd-local";
+    fn law_active(&self) -> bool {
+        self.law.active()
+    }
+    fn apply_reload(&mut self, r: SiteReload) -> Result<String, String> {
+        apply_local(self, r)
+    }
+    fn summarize(&self, s: &mut ProcessSummary) {
+        site_extra(s, &self.outputs, &self.law, &self.teleop, &self.estop);
+        s.extra.insert("watchdog".into(), self.watchdog_json());
+    }
+}
+
+impl<C: RobotController> SiteProcess for RemoteSite<C> {
+    const NAME: &'static str = "tandemd-remote";
+    fn law_active(&self) -> bool {
+        self.law.active()
+    }
+    fn apply_reload(&mut self, r: SiteReload) -> Result<String, String> {
+        apply_remote(self, r)
+    }
+    fn summarize(&self, s: &mut ProcessSummary) {
+        site_extra(s, &self.outputs, &self.law, &self.teleop, &self.estop);
+        s.extra.insert("watchdog".into(), self.watchdog_json());
+    }
+}
+
+/// Runs one site as a service: the service thread, the ports, the site (`open`), RT set-up,
+/// the loop on the deployment's clock, the exit summary.
+fn run_site<S: SiteProcess>(
     dep: &DeploymentConfig,
-    controller: C,
+    open: impl FnOnce(&Ports) -> Result<S, String>,
     law: &str,
     duration: Option<f64>,
     signals: &Signals,
     svc: Svc,
 ) -> Result<(), String> {
-    let name = "tandemd-local";
+    let name = S::NAME;
     let mut service = svc.start(name, signals)?;
     let ports = Ports::open(&dep.name, name).map_err(|e| e.to_string())?;
-    let mut site = LocalSite::open(dep, &ports, controller)?;
+    let mut site = open(&ports)?;
     let rt_report = rt::setup(&dep.rt).map_err(|e| e.to_string())?;
-    tracing::info!(law, ?rt_report, "operator site running");
-    // ready once the law runs (every device fresh); safe while it does not
+    tracing::info!(law, ?rt_report, "{name} running");
+    // ready once the law runs (its devices or the plant fresh); safe while it does not
     let hooks = Hooks {
-        ready: |s: &LocalSite<C>| s.law.active(),
-        safe: |s: &LocalSite<C>| !s.law.active(),
-        apply: apply_local::<C>,
+        ready: |s: &S| s.law_active(),
+        safe: |s: &S| !s.law_active(),
+        apply: S::apply_reload,
     };
     let mut run = service.supervise(&mut site, hooks);
     let mut s = run_on_clock(
@@ -166,10 +208,21 @@ fn run_local<C: OperatorController>(
         &mut run,
     )?;
     service.finish(run, &mut s);
-    site_extra(&mut s, &site.outputs, &site.law, &site.teleop, &site.estop);
-    s.extra.insert("watchdog".into(), site.watchdog_json());
+    site.summarize(&mut s);
     s.print();
     Ok(())
+}
+
+fn run_local<C: OperatorController>(
+    dep: &DeploymentConfig,
+    controller: C,
+    law: &str,
+    duration: Option<f64>,
+    signals: &Signals,
+    svc: Svc,
+) -> Result<(), String> {
+    let open = |ports: &Ports| LocalSite::open(dep, ports, controller);
+    run_site(dep, open, law, duration, signals, svc)
 }
 
 fn run_remote<C: RobotController>(
@@ -180,31 +233,6 @@ fn run_remote<C: RobotController>(
     signals: &Signals,
     svc: Svc,
 ) -> Result<(), String> {
-    let name = "tandemd-remote";
-    let mut service = svc.start(name, signals)?;
-    let ports = Ports::open(&dep.name, name).map_err(|e| e.to_string())?;
-    let mut site = RemoteSite::open(dep, &ports, controller)?;
-    let rt_report = rt::setup(&dep.rt).map_err(|e| e.to_string())?;
-    tracing::info!(law, ?rt_report, "robot site running");
-    // ready once the law runs (plant state fresh); safe while it does not
-    let hooks = Hooks {
-        ready: |s: &RemoteSite<C>| s.law.active(),
-        safe: |s: &RemoteSite<C>| !s.law.active(),
-        apply: apply_remote::<C>,
-    };
-    let mut run = service.supervise(&mut site, hooks);
-    let mut s = run_on_clock(
-        name,
-        dep,
-        &ports,
-        Phase::Control,
-        duration,
-        signals,
-        &mut run,
-    )?;
-    service.finish(run, &mut s);
-    site_extra(&mut s, &site.outputs, &site.law, &site.teleop, &site.estop);
-    s.extra.insert("watchdog".into(), site.watchdog_json());
-    s.print();
-    Ok(())
+    let open = |ports: &Ports| RemoteSite::open(dep, ports, controller);
+    run_site(dep, open, law, duration, signals, svc)
 }
