@@ -8,9 +8,6 @@ use serde::Deserialize;
 use tandem_runtime::config::{section, ConfigError};
 use tandem_runtime::DeploymentConfig;
 
-/// Control schemes `tandemd` can run.
-pub const LAWS: [&str; 2] = ["seed000", "joint-pd"];
-
 /// `[controller]`.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -47,17 +44,37 @@ impl Default for ControllerConfig {
 }
 
 impl ControllerConfig {
+    /// `[controller]` with a site's own `scheme` and `profile` (`[[site]]`) in place of `law` and
+    /// `profile`, validated.
+    pub fn for_site(
+        dep: &DeploymentConfig,
+        site: &tandem_runtime::SiteConfig,
+        base: Option<&std::path::Path>,
+    ) -> Result<(Self, Gains), ConfigError> {
+        if site.scheme.is_none() && site.profile.is_none() {
+            return Self::from_deployment(dep, base);
+        }
+        let mut d = dep.clone();
+        if let Some(s) = &site.scheme {
+            d.controller.insert("law".into(), toml::Value::String(s.clone()));
+        }
+        if let Some(p) = &site.profile {
+            d.controller.insert("profile".into(), toml::Value::String(p.clone()));
+        }
+        Self::from_deployment(&d, base)
+    }
+
     /// Reads and validates `[controller]` of a deployment (profile paths relative to `base`).
     pub fn from_deployment(
         dep: &DeploymentConfig,
         base: Option<&std::path::Path>,
     ) -> Result<(Self, Gains), ConfigError> {
         let cfg: Self = section(&dep.controller, "controller")?;
-        if !LAWS.contains(&cfg.law.as_str()) {
+        if crate::scheme::find(&cfg.law).is_none() {
             return Err(ConfigError::new(
                 "controller.law",
                 format!("{:?}", cfg.law),
-                format!("one of {LAWS:?}"),
+                format!("one of {:?}", crate::scheme::names()),
             ));
         }
         if !MODES.contains(&cfg.mode.as_str()) {

@@ -333,6 +333,7 @@ impl LocalAdaptiveGains {
 
 impl Gains {
     /// Loads an embedded profile: "stable" (default), "table2" or "table1".
+    /// Loads an embedded profile, one of [`PROFILES`].
     pub fn from_profile_name(name: &str) -> Result<Gains, GainsError> {
         let text = match name {
             "stable" => STABLE_TOML,
@@ -533,3 +534,6 @@ mod tests {
         );
     }
 }
+
+/// The embedded gain profiles of seed 000 (`config/profiles/*.toml`).
+pub const PROFILES: &[&str] = &["stable", "table1", "table2"];

@@ -2,7 +2,7 @@
 //! (the `[watchdog]` timeouts, the relay delays they depend on, and the controller's gain
 //! profile) and what needs a restart (name, rate, `[rt]`, devices, scenario, `[controller]` law,
 //! mode, scenario and tertiary). [`Reloader::load`] runs on the service thread and validates
-//! everything; [`apply_local`] / [`apply_remote`] run at a cycle boundary and either apply all of
+//! everything; [`apply`] runs at a cycle boundary and either apply all of
 //! it or nothing.
 //!
 //! The output-conditioning limits are not in the deployment file: they come from the robot
@@ -10,11 +10,10 @@
 //! reload there.
 
 use crate::config::ControllerConfig;
-use crate::controller::{OperatorController, RobotController};
 use crate::gains::Gains;
-use crate::site::local::{configured_delay_ms, LocalSite};
-use crate::site::remote::RemoteSite;
+use crate::site::run::{EndpointKind, Site};
 use std::path::Path;
+use tandem_runtime::topology::MAX_SITE_LINKS;
 use tandem_runtime::DeploymentConfig;
 
 /// The validated values a site takes on reload.
@@ -22,10 +21,8 @@ use tandem_runtime::DeploymentConfig;
 pub struct SiteReload {
     pub device_timeout_ns: u64,
     pub plant_timeout_ns: u64,
-    /// Operator site: T2 + margin.
-    pub robot_packet_timeout_ns: u64,
-    /// Robot site: T1 + margin.
-    pub operator_packet_timeout_ns: u64,
+    /// Each incoming link's packet timeout (configured delay + margin), by link name.
+    pub link_timeouts_ns: Vec<(String, u64)>,
     /// New gains for the controller (`None`: the law takes no profile and it did not change).
     pub gains: Option<Gains>,
 }
@@ -33,6 +30,7 @@ pub struct SiteReload {
 /// Re-reads the deployment file and checks it against what the site started with.
 #[derive(Debug, Clone)]
 pub struct Reloader {
+    site: String,
     initial: DeploymentConfig,
     controller: ControllerConfig,
     gains: Gains,
@@ -43,8 +41,14 @@ fn ms_to_ns(ms: f64) -> u64 {
 }
 
 impl Reloader {
-    pub fn new(initial: DeploymentConfig, controller: ControllerConfig, gains: Gains) -> Self {
+    pub fn new(
+        site: &str,
+        initial: DeploymentConfig,
+        controller: ControllerConfig,
+        gains: Gains,
+    ) -> Self {
         Self {
+            site: site.to_owned(),
             initial,
             controller,
             gains,
@@ -54,14 +58,24 @@ impl Reloader {
     /// Loads and validates `path`; refuses changes a running site cannot take.
     pub fn load(&self, path: &Path) -> Result<SiteReload, String> {
         let dep = DeploymentConfig::load(path).map_err(|e| e.to_string())?;
-        let (ctl, gains) =
-            ControllerConfig::from_deployment(&dep, path.parent()).map_err(|e| e.to_string())?;
+        let site = dep
+            .site(&self.site)
+            .ok_or_else(|| format!("site {:?}: no longer in the file (restart)", self.site))?;
+        let (ctl, gains) = ControllerConfig::for_site(&dep, site, path.parent())
+            .map_err(|e| e.to_string())?;
         let (i, c) = (&self.initial, &self.controller);
+        fn topology(d: &DeploymentConfig) -> Vec<String> {
+            let s = d.sites.iter().map(|s| format!("{}/{}/{:?}", s.name, s.role, s.scheme));
+            let p = d.plants.iter().map(|p| format!("{}@{}", p.name, p.site));
+            let l = d.links.iter().map(|l| format!("{}:{}>{}", l.name, l.from, l.to));
+            s.chain(p).chain(l).collect()
+        }
         for (field, same) in [
             ("name", dep.name == i.name),
             ("rate_hz", dep.rate_hz == i.rate_hz),
             ("rt", dep.rt == i.rt),
             ("device", dep.devices == i.devices),
+            ("site, plant, link", topology(&dep) == topology(i)),
             ("scenario", dep.scenario == i.scenario),
             ("controller.law", ctl.law == c.law),
             ("controller.mode", ctl.mode == c.mode),
@@ -70,65 +84,56 @@ impl Reloader {
         ] {
             if !same {
                 return Err(format!(
-                    "{field}: cannot change at runtime (restart the site); allowed: [watchdog], [relay] delays, controller.profile"
+                    "{field}: cannot change at runtime (restart the site); allowed: [watchdog], link delays, controller.profile"
                 ));
             }
         }
         let w = &dep.watchdog;
         let takes_profile = ctl.law == "seed000";
+        let link_timeouts_ns = dep
+            .links_into(&self.site)
+            .take(MAX_SITE_LINKS)
+            .map(|l| {
+                (
+                    l.name.clone(),
+                    ms_to_ns(dep.link_delay_ms(&l.name) + w.teleop_margin_ms),
+                )
+            })
+            .collect();
         Ok(SiteReload {
             device_timeout_ns: ms_to_ns(w.device_timeout_ms),
             plant_timeout_ns: ms_to_ns(w.plant_timeout_ms),
-            robot_packet_timeout_ns: ms_to_ns(configured_delay_ms(&dep, "t2") + w.teleop_margin_ms),
-            operator_packet_timeout_ns: ms_to_ns(
-                configured_delay_ms(&dep, "t1") + w.teleop_margin_ms,
-            ),
+            link_timeouts_ns,
             gains: (takes_profile || gains != self.gains).then_some(gains),
         })
     }
 }
 
-fn profile(r: &SiteReload) -> String {
-    r.gains
-        .as_ref()
-        .map_or(String::new(), |g| format!("; gains profile {:?}", g.name))
-}
-
-/// Applies a reload to the operator site (controller first: if it refuses, nothing changes).
-pub fn apply_local<C: OperatorController>(
-    s: &mut LocalSite<C>,
-    r: SiteReload,
-) -> Result<String, String> {
+/// Applies a reload to a site (controller first: if it refuses, nothing changes).
+pub fn apply(s: &mut Site, r: SiteReload) -> Result<String, String> {
     if let Some(g) = &r.gains {
         s.controller.reload(g)?;
     }
-    for d in s.devices.iter_mut().flatten() {
-        d.track.timeout_ns = r.device_timeout_ns;
+    for j in &mut s.joints {
+        j.track.timeout_ns = match j.kind {
+            EndpointKind::Device => r.device_timeout_ns,
+            EndpointKind::Plant => r.plant_timeout_ns,
+        };
     }
-    s.robot.timeout_ns = r.robot_packet_timeout_ns;
+    let mut links = String::new();
+    for l in &mut s.links_in {
+        if let Some((_, t)) = r.link_timeouts_ns.iter().find(|(n, _)| *n == l.name) {
+            l.track.timeout_ns = *t;
+            links.push_str(&format!(", {} packet timeout {} ms", l.name, *t as f64 * 1e-6));
+        }
+    }
     Ok(format!(
-        "device timeout {} ms, robot packet timeout {} ms{}",
+        "device timeout {} ms, plant timeout {} ms{links}{}",
         r.device_timeout_ns as f64 * 1e-6,
-        r.robot_packet_timeout_ns as f64 * 1e-6,
-        profile(&r)
-    ))
-}
-
-/// Applies a reload to the robot site (controller first: if it refuses, nothing changes).
-pub fn apply_remote<C: RobotController>(
-    s: &mut RemoteSite<C>,
-    r: SiteReload,
-) -> Result<String, String> {
-    if let Some(g) = &r.gains {
-        s.controller.reload(g)?;
-    }
-    s.plant.timeout_ns = r.plant_timeout_ns;
-    s.operator.timeout_ns = r.operator_packet_timeout_ns;
-    Ok(format!(
-        "plant timeout {} ms, operator packet timeout {} ms{}",
         r.plant_timeout_ns as f64 * 1e-6,
-        r.operator_packet_timeout_ns as f64 * 1e-6,
-        profile(&r)
+        r.gains
+            .as_ref()
+            .map_or(String::new(), |g| format!("; gains profile {:?}", g.name))
     ))
 }
 
@@ -153,7 +158,7 @@ delay_ms = 70.0
     fn reloader() -> Reloader {
         let dep = DeploymentConfig::from_toml(DEP).unwrap();
         let (c, g) = ControllerConfig::from_deployment(&dep, None).unwrap();
-        Reloader::new(dep, c, g)
+        Reloader::new("local", dep, c, g)
     }
 
     fn write(tag: &str, text: &str) -> std::path::PathBuf {
@@ -172,7 +177,7 @@ delay_ms = 70.0
         );
         let v = r.load(&p).unwrap();
         assert_eq!(v.device_timeout_ns, 4_000_000);
-        assert_eq!(v.robot_packet_timeout_ns, 120_000_000);
+        assert_eq!(v.link_timeouts_ns, [("t2".to_string(), 120_000_000)]);
         assert_eq!(v.gains, None, "joint-pd with an unchanged profile");
         let p = write(
             "bad",

@@ -71,24 +71,6 @@ impl DeploymentName {
     }
 }
 
-/// Teleoperation directions between the sites.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Direction {
-    /// Operator site → robot site (T1).
-    OperatorToRobot,
-    /// Robot site → operator site (T2).
-    RobotToOperator,
-}
-
-impl Direction {
-    pub const fn as_str(self) -> &'static str {
-        match self {
-            Direction::OperatorToRobot => "t1",
-            Direction::RobotToOperator => "t2",
-        }
-    }
-}
-
 /// Which end of a relayed link.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LinkEnd {
@@ -145,30 +127,30 @@ impl ServiceNames {
     pub fn device_descriptor(&self, device: &str) -> Result<ServiceName, NameError> {
         self.name(&format!("device/{}/descriptor", Self::component(device)?))
     }
-    /// WMM joint state (plant → robot-site tandemd).
-    pub fn plant_state(&self) -> Result<ServiceName, NameError> {
-        self.name("plant/state")
+    /// Joint state of a plant (`tandem-plant --plant NAME` → its site's tandemd).
+    pub fn plant_state(&self, plant: &str) -> Result<ServiceName, NameError> {
+        self.name(&format!("plant/{}/state", Self::component(plant)?))
     }
-    /// WMM joint command (robot-site tandemd → plant; one publisher).
-    pub fn plant_command(&self) -> Result<ServiceName, NameError> {
-        self.name("plant/command")
+    /// Joint command to a plant (its site's tandemd → plant; one publisher).
+    pub fn plant_command(&self, plant: &str) -> Result<ServiceName, NameError> {
+        self.name(&format!("plant/{}/command", Self::component(plant)?))
     }
-    /// WMM descriptor the plant announces.
-    pub fn plant_descriptor(&self) -> Result<ServiceName, NameError> {
-        self.name("plant/descriptor")
+    /// Descriptor a plant announces (latest value, history 1).
+    pub fn plant_descriptor(&self, plant: &str) -> Result<ServiceName, NameError> {
+        self.name(&format!("plant/{}/descriptor", Self::component(plant)?))
     }
-    /// Ground truth of the simulation (tests, reports).
-    pub fn plant_truth(&self) -> Result<ServiceName, NameError> {
-        self.name("plant/truth")
+    /// Ground truth of a simulated plant (tests, reports).
+    pub fn plant_truth(&self, plant: &str) -> Result<ServiceName, NameError> {
+        self.name(&format!("plant/{}/truth", Self::component(plant)?))
     }
-    /// A teleoperation link end: `teleop/t1/tx` is what the operator site sends, `teleop/t1/rx`
-    /// what the relay delivers to the robot site.
-    pub fn teleop(&self, dir: Direction, end: LinkEnd) -> Result<ServiceName, NameError> {
+    /// One end of an inter-site link (`[[link]] name`): `teleop/<link>/tx` is what the sending
+    /// site publishes, `teleop/<link>/rx` what the relay delivers to the receiving site.
+    pub fn link(&self, link: &str, end: LinkEnd) -> Result<ServiceName, NameError> {
         let end = match end {
             LinkEnd::Tx => "tx",
             LinkEnd::Rx => "rx",
         };
-        self.name(&format!("teleop/{}/{end}", dir.as_str()))
+        self.name(&format!("teleop/{}/{end}", Self::component(link)?))
     }
     /// Health records of every process (many publishers).
     pub fn status(&self) -> Result<ServiceName, NameError> {
@@ -205,15 +187,13 @@ mod tests {
     fn services_are_namespaced_by_deployment() {
         let a = ServiceNames::new(DeploymentName::new("a").unwrap());
         let b = ServiceNames::new(DeploymentName::new("b").unwrap());
-        assert_ne!(a.plant_state().unwrap(), b.plant_state().unwrap());
+        assert_ne!(a.plant_state("wmm").unwrap(), b.plant_state("wmm").unwrap());
         assert_eq!(
             a.device_state("phantom").unwrap().as_str(),
             "tandem/a/device/phantom/state"
         );
         assert_eq!(
-            a.teleop(Direction::OperatorToRobot, LinkEnd::Rx)
-                .unwrap()
-                .as_str(),
+            a.link("t1", LinkEnd::Rx).unwrap().as_str(),
             "tandem/a/teleop/t1/rx"
         );
         assert!(a.device_state("Bad/Name").is_err());

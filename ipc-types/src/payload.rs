@@ -11,6 +11,8 @@ pub const MAX_TASK_DIM: usize = 6;
 pub const MAX_CHANNELS: usize = 4;
 /// Length of fixed-size name fields (NUL-padded UTF-8).
 pub const NAME_LEN: usize = 32;
+/// Length of a joint name in a [`DeviceDescriptor`] (NUL-padded UTF-8).
+pub const JOINT_NAME_LEN: usize = 24;
 
 /// Bits of [`Header::flags`].
 pub mod flags {
@@ -59,14 +61,24 @@ impl Header {
 
 /// Well-known source ids (the low byte is the process kind, the next byte an instance).
 pub mod source {
-    pub const DAEMON_LOCAL: u32 = 0x01;
-    pub const DAEMON_REMOTE: u32 = 0x02;
+    /// `tandemd`: kind byte; the instance is the site's index in the deployment file.
+    pub const DAEMON: u32 = 0x01;
     pub const RELAY: u32 = 0x03;
+    /// `tandem-plant`: kind byte; the instance is the plant's index in the deployment file.
     pub const PLANT: u32 = 0x04;
     pub const RECORDER: u32 = 0x05;
     /// Shims: `SHIM_BASE + device index`.
     pub const SHIM_BASE: u32 = 0x10;
     pub const CLI: u32 = 0x20;
+
+    /// Source id of the `tandemd` of the `index`-th site.
+    pub const fn site(index: usize) -> u32 {
+        DAEMON | ((index as u32 & 0xff) << 8)
+    }
+    /// Source id of the `index`-th plant.
+    pub const fn plant(index: usize) -> u32 {
+        PLANT | ((index as u32 & 0xff) << 8)
+    }
 }
 
 /// Measured joint state of a device or of the WMM, published by a shim or the plant every cycle.
@@ -137,25 +149,17 @@ pub struct TaskSignal {
     pub f: [f64; MAX_TASK_DIM],
 }
 
-/// Operator site → robot site (delayed by T1): channel 0 = device 1 (x̃_1lo, x̃̇_1lo, f̃_1h),
-/// channel 1 = device 2 (x̃_2lo, x̃̇_2lo, f̃_2h).
+/// One inter-site teleoperation packet: N task channels of (x̃, x̃̇, f̃), each with its dimension.
+/// Which channel means what is the scheme's contract between two site roles (e.g. seed 000's
+/// operator → robot link: channel 0 = device 1 (x̃_1lo, x̃̇_1lo, f̃_1h), channel 1 = device 2;
+/// robot → operator: channel 0 = EE (x̃_ee, x̃̇_ee, f̃_ee), channel 1 = MP). A consumer checks the
+/// channel count and every channel's dimension against what its role expects.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("tandem.OperatorPacket.v1")]
-pub struct OperatorPacket {
+#[type_name("tandem.TaskPacket.v2")]
+pub struct TaskPacket {
     pub header: Header,
-    pub channel_count: u32,
-    pub _reserved: u32,
-    pub channels: [TaskSignal; MAX_CHANNELS],
-}
-
-/// Robot site → operator site (delayed by T2): channel 0 = EE (x̃_ee, x̃̇_ee, f̃_ee),
-/// channel 1 = MP (x̃_mp, x̃̇_mp, f = J_2re J_1re† Υ1 f̃_ee term of (49) when used).
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("tandem.RobotPacket.v1")]
-pub struct RobotPacket {
-    pub header: Header,
+    /// Channels in use (≤ [`MAX_CHANNELS`]).
     pub channel_count: u32,
     pub _reserved: u32,
     pub channels: [TaskSignal; MAX_CHANNELS],
@@ -179,7 +183,7 @@ pub mod units {
 /// before it activates the device's law.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("tandem.DeviceDescriptor.v1")]
+#[type_name("tandem.DeviceDescriptor.v2")]
 pub struct DeviceDescriptor {
     pub header: Header,
     /// NUL-padded device name, e.g. `phantom-premium-1.5a`.
@@ -198,6 +202,9 @@ pub struct DeviceDescriptor {
     pub q_max: [f64; MAX_JOINTS],
     pub qd_max: [f64; MAX_JOINTS],
     pub torque_max: [f64; MAX_JOINTS],
+    /// NUL-padded joint names, `dof` of them (e.g. `gen3_joint_1`), so a consumer can check it
+    /// is driving the joints it thinks it is.
+    pub joint_names: [[u8; JOINT_NAME_LEN]; MAX_JOINTS],
 }
 
 /// Lifecycle states (ros2_control-style), shared by every component.
@@ -285,15 +292,14 @@ pub struct ControlRequest {
     pub reason: [u8; NAME_LEN],
 }
 
-/// A runtime change of one relay direction (`tandem relay set`). NaN fields keep their value.
+/// A runtime change of one relay hop (`tandem relay set`). NaN fields keep their value.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("tandem.RelaySet.v1")]
+#[type_name("tandem.RelaySet.v2")]
 pub struct RelaySet {
     pub header: Header,
-    /// 1 = T1 (operator→robot), 2 = T2 (robot→operator).
-    pub direction: u32,
-    pub _reserved: u32,
+    /// NUL-padded name of the link (`[[link]] name`, e.g. `t1`).
+    pub link: [u8; NAME_LEN],
     /// New constant delay, ms (NaN: unchanged).
     pub delay_ms: f64,
     /// New jitter spread, ms (NaN: unchanged; 0 removes jitter).
@@ -316,9 +322,9 @@ pub struct RelaySetReply {
 }
 
 /// Writes `s` into a NUL-padded fixed field, truncating at a char boundary.
-pub fn write_name(dst: &mut [u8; NAME_LEN], s: &str) {
-    *dst = [0; NAME_LEN];
-    let mut end = s.len().min(NAME_LEN - 1);
+pub fn write_name<const N: usize>(dst: &mut [u8; N], s: &str) {
+    *dst = [0; N];
+    let mut end = s.len().min(N - 1);
     while !s.is_char_boundary(end) {
         end -= 1;
     }
@@ -326,8 +332,8 @@ pub fn write_name(dst: &mut [u8; NAME_LEN], s: &str) {
 }
 
 /// Reads a NUL-padded fixed field (invalid UTF-8 is replaced).
-pub fn read_name(src: &[u8; NAME_LEN]) -> String {
-    let end = src.iter().position(|&b| b == 0).unwrap_or(NAME_LEN);
+pub fn read_name<const N: usize>(src: &[u8; N]) -> String {
+    let end = src.iter().position(|&b| b == 0).unwrap_or(N);
     String::from_utf8_lossy(&src[..end]).into_owned()
 }
 
@@ -349,8 +355,7 @@ macro_rules! zeroed {
 zeroed!(
     JointState,
     JointCommand,
-    OperatorPacket,
-    RobotPacket,
+    TaskPacket,
     DeviceDescriptor,
     Status,
     GroundTruth,
@@ -376,8 +381,7 @@ macro_rules! has_header {
 has_header!(
     JointState,
     JointCommand,
-    OperatorPacket,
-    RobotPacket,
+    TaskPacket,
     DeviceDescriptor,
     Status,
     GroundTruth,

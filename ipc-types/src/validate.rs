@@ -57,6 +57,8 @@ pub struct Limits {
     pub effort_abs_max: f64,
     /// Absolute bound on a task-space position (m).
     pub x_abs_max: f64,
+    /// Task packets: the dimension each channel must have (0: any up to [`MAX_TASK_DIM`]).
+    pub channel_dims: [u32; MAX_CHANNELS],
 }
 
 impl Limits {
@@ -68,6 +70,7 @@ impl Limits {
             qd_abs_max: f64::INFINITY,
             effort_abs_max: f64::INFINITY,
             x_abs_max: f64::INFINITY,
+            channel_dims: [0; MAX_CHANNELS],
         }
     }
     /// Plausibility bounds for a physical device: |q| ≤ 1e3 (platform x/y in m included),
@@ -79,7 +82,17 @@ impl Limits {
             qd_abs_max: 1e3,
             effort_abs_max: 1e4,
             x_abs_max: 1e3,
+            channel_dims: [0; MAX_CHANNELS],
         }
+    }
+    /// The same bounds for a task packet whose channels have exactly these dimensions.
+    pub fn with_channel_dims(mut self, dims: &[u32]) -> Self {
+        self.dof = dims.len().min(MAX_CHANNELS) as u32;
+        self.channel_dims = [0; MAX_CHANNELS];
+        for (d, s) in self.channel_dims.iter_mut().zip(dims) {
+            *d = *s;
+        }
+        self
     }
 }
 
@@ -175,12 +188,12 @@ fn validate_channels(
             expected: l.dof,
         });
     }
-    for c in &ch[..count as usize] {
-        if c.dim as usize > MAX_TASK_DIM {
+    for (c, want) in ch[..count as usize].iter().zip(l.channel_dims) {
+        if c.dim as usize > MAX_TASK_DIM || (want != 0 && c.dim != want) {
             return Err(Reject::BadCount {
                 field: "channels.dim",
                 value: c.dim,
-                expected: MAX_TASK_DIM as u32,
+                expected: if want != 0 { want } else { MAX_TASK_DIM as u32 },
             });
         }
         let d = c.dim as usize;
@@ -191,17 +204,7 @@ fn validate_channels(
     Ok(())
 }
 
-impl Validate for OperatorPacket {
-    /// `limits.dof` is the expected channel count.
-    fn validate(&self, l: &Limits) -> Result<(), Reject> {
-        if !self.header.is_valid() {
-            return Err(Reject::NotValid);
-        }
-        validate_channels(self.channel_count, &self.channels, l)
-    }
-}
-
-impl Validate for RobotPacket {
+impl Validate for TaskPacket {
     /// `limits.dof` is the expected channel count.
     fn validate(&self, l: &Limits) -> Result<(), Reject> {
         if !self.header.is_valid() {

@@ -117,8 +117,13 @@ pub struct DeviceConfig {
     /// `sim` (simulated device + operator) or a path to a driver `.so`.
     #[serde(default = "default_driver")]
     pub driver: String,
-    /// Which teleoperation task this device commands: `primary` (EE) or `secondary` (MP).
+    /// Which input of its site's role this device is (the scheme names them, e.g. seed 000's
+    /// `primary` (EE) or `secondary` (MP)).
     pub task: String,
+    /// The site whose `tandemd` serves this device (default: the only site with devices in a
+    /// two-site file, `local`).
+    #[serde(default)]
+    pub site: String,
     /// Device/operator parameters for the owner (shim) to validate.
     #[serde(default)]
     pub params: toml::Table,
@@ -128,10 +133,44 @@ fn default_driver() -> String {
     "sim".into()
 }
 
-/// The whole deployment.
+/// The whole deployment: shared settings, and the topology (sites, devices, plants, links) as
+/// data. Parsed from [`RawDeployment`] by [`DeploymentConfig::from_toml`], which also migrates
+/// the two-site layout of earlier files (see [`crate::topology`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DeploymentConfig {
+    /// Deployment name: namespaces every service and shared-memory resource.
+    pub name: String,
+    pub description: String,
+    /// Loop rate of every process, Hz.
+    pub rate_hz: f64,
+    /// How long `tandem up` runs this deployment when no `--duration` is given, s (absent: until
+    /// Ctrl-C / SIGTERM).
+    pub duration_s: Option<f64>,
+    /// Time base of every process: `wall` (real time) or `stepped` (the whole deployment in
+    /// lockstep by simulated time, as fast as the CPU allows; driven by `tandem up`, see
+    /// [`crate::lockstep`]). Read it through [`DeploymentConfig::clock_mode`].
+    pub clock: String,
+    pub rt: RtConfig,
+    pub watchdog: WatchdogConfig,
+    pub devices: Vec<DeviceConfig>,
+    /// Owned by `tandemd`.
+    pub controller: toml::Table,
+    /// Sites, each one `tandemd --site NAME`.
+    pub sites: Vec<crate::topology::SiteConfig>,
+    /// Plants, each one `tandem-plant --plant NAME`.
+    pub plants: Vec<crate::topology::PlantConfig>,
+    /// Inter-site links, each one relay hop.
+    pub links: Vec<crate::topology::LinkConfig>,
+    /// Owned by `tandem-relay`: settings of every hop (`seed`); the hops are [`Self::links`].
+    pub relay: toml::Table,
+    /// The task the operators/trajectories follow (owned by shims and tandemd).
+    pub scenario: toml::Table,
+}
+
+/// The deployment file as written (before migration and validation).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct DeploymentConfig {
+pub struct RawDeployment {
     /// Deployment name: namespaces every service and shared-memory resource.
     pub name: String,
     #[serde(default)]
@@ -157,9 +196,13 @@ pub struct DeploymentConfig {
     /// Owned by `tandemd`.
     #[serde(default)]
     pub controller: toml::Table,
-    /// Owned by `tandem-plant`.
+    /// `[plant]` (one WMM plant at site `remote`, the earlier layout) or `[[plant]]` entries.
     #[serde(default)]
-    pub plant: toml::Table,
+    pub plant: Option<toml::Value>,
+    #[serde(default, rename = "site")]
+    pub sites: Vec<crate::topology::SiteConfig>,
+    #[serde(default, rename = "link")]
+    pub links: Vec<toml::Table>,
     /// Owned by `tandem-relay`.
     #[serde(default)]
     pub relay: toml::Table,
@@ -190,13 +233,12 @@ pub enum ClockMode {
 
 /// Allowed device models.
 pub const DEVICE_MODELS: [&str; 2] = ["phantom", "quanser"];
-/// Allowed device tasks.
-pub const DEVICE_TASKS: [&str; 2] = ["primary", "secondary"];
 
 impl DeploymentConfig {
     /// Parses and validates TOML text.
     pub fn from_toml(text: &str) -> Result<Self, ConfigError> {
-        let cfg: Self = toml::from_str(text).map_err(|e| parse_error(&e))?;
+        let raw: RawDeployment = toml::from_str(text).map_err(|e| parse_error(&e))?;
+        let cfg = crate::topology::migrate(raw)?;
         cfg.validate()?;
         Ok(cfg)
     }
@@ -285,21 +327,21 @@ impl DeploymentConfig {
                     format!("one of {DEVICE_MODELS:?}"),
                 ));
             }
-            if !DEVICE_TASKS.contains(&d.task.as_str()) {
+            if !tandem_ipc::names::is_component_name(&d.task) {
                 return Err(ConfigError::new(
                     p("task"),
                     format!("{:?}", d.task),
-                    format!("one of {DEVICE_TASKS:?}"),
+                    "an input name of the site's role, 1–31 characters of [a-z0-9_-]",
                 ));
             }
-            if tasks.contains(&d.task) {
+            if tasks.contains(&(&d.site, &d.task)) {
                 return Err(ConfigError::new(
                     p("task"),
                     format!("{:?}", d.task),
                     "each task is commanded by one device",
                 ));
             }
-            tasks.push(d.task.clone());
+            tasks.push((&d.site, &d.task));
             if d.driver != "sim" && !d.driver.ends_with(".so") {
                 return Err(ConfigError::new(
                     p("driver"),
@@ -308,10 +350,10 @@ impl DeploymentConfig {
                 ));
             }
         }
-        Ok(())
+        crate::topology::validate(self)
     }
 
-    /// The device commanding `task`, if any.
+    /// The device commanding `task` (at any site), if any.
     pub fn device_for_task(&self, task: &str) -> Option<&DeviceConfig> {
         self.devices.iter().find(|d| d.task == task)
     }

@@ -24,6 +24,7 @@ pub mod service;
 pub mod signals;
 pub mod status;
 pub mod summary;
+pub mod topology;
 pub mod watchdog;
 
 pub use clock::{Clock, WallClock};
@@ -32,3 +33,4 @@ pub use cycle::{run_loop, Cycle, CycleTask, LoopControl};
 pub use metrics::LoopMetrics;
 pub use pacer::Pacer;
 pub use summary::ProcessSummary;
+pub use topology::{LinkConfig, PlantConfig, SiteConfig};

@@ -238,7 +238,23 @@ fn finite_in(field: &str, v: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
     }
 }
 
+/// Plant models `tandem-plant` simulates.
+pub const MODELS: [&str; 1] = ["wmm"];
+
 impl PlantConfig {
+    /// The configuration of one `[[plant]]` of a deployment: its model must be one this crate
+    /// simulates, its parameters are checked by [`PlantConfig::from_table`].
+    pub fn for_plant(p: &tandem_runtime::PlantConfig) -> Result<Self, ConfigError> {
+        if !MODELS.contains(&p.model.as_str()) {
+            return Err(ConfigError::new(
+                format!("plant {:?} model", p.name),
+                format!("{:?}", p.model),
+                format!("one of {MODELS:?}"),
+            ));
+        }
+        Self::from_table(&p.params)
+    }
+
     /// Parses `[plant]` (empty table: defaults) and validates it.
     pub fn from_table(t: &toml::Table) -> Result<Self, ConfigError> {
         let c: Self = section(t, "plant")?;

@@ -25,6 +25,9 @@ struct Args {
     /// Deployment file.
     #[arg(long)]
     config: PathBuf,
+    /// The `[[plant]]` to run (default: the file's only plant).
+    #[arg(long)]
+    plant: Option<String>,
     /// Stop after this many seconds (default: run until SIGTERM/SIGINT).
     #[arg(long)]
     duration: Option<f64>,
@@ -36,14 +39,21 @@ fn main() -> ExitCode {
 
 fn run(args: Args) -> Result<(), String> {
     let dep = DeploymentConfig::load(&args.config).map_err(|e| e.to_string())?;
-    let cfg = PlantConfig::from_table(&dep.plant).map_err(|e| e.to_string())?;
+    let (index, plant) = dep.plant_for_process(args.plant.as_deref())?;
+    let cfg = PlantConfig::for_plant(plant).map_err(|e| e.to_string())?;
+    let name = dep.plant_process_name(&plant.name);
     let signals = Signals::install().map_err(|e| e.to_string())?;
-    let reloader = Reloader::new(dep.clone(), cfg.clone());
+    let reloader = Reloader::new(dep.clone(), &plant.name, cfg.clone());
     let load = move |p: &std::path::Path| reloader.load(p);
-    let mut service = Service::start("tandem-plant", &args.config, &signals, Some(Box::new(load)))?;
-    let ports = Ports::open(&dep.name, "tandem-plant").map_err(|e| e.to_string())?;
+    let mut service = Service::start(&name, &args.config, &signals, Some(Box::new(load)))?;
+    let ports = Ports::open(&dep.name, &name).map_err(|e| e.to_string())?;
     let timeout_ns = (dep.watchdog.command_timeout_ms * 1e6) as u64;
-    let mut proc = PlantProcess::open(Plant::new(cfg), &ports, dep.rate_hz, timeout_ns)?;
+    let id = tandem_plant::process::PlantId {
+        name: &plant.name,
+        process: &name,
+        index,
+    };
+    let mut proc = PlantProcess::open(Plant::new(cfg), &ports, id, dep.rate_hz, timeout_ns)?;
     let rt_report = rt::setup(&dep.rt).map_err(|e| e.to_string())?;
     tracing::info!(mode = ?proc.plant.cfg.wheel_mode, substeps = proc.plant.cfg.substeps, ?rt_report, "plant running");
 
@@ -55,7 +65,7 @@ fn run(args: Args) -> Result<(), String> {
     };
     let mut run = service.supervise(&mut proc, hooks);
     let mut s = run_on_clock(
-        "tandem-plant",
+        &name,
         &dep,
         &ports,
         Phase::Io,

@@ -181,16 +181,35 @@ pub fn safe_input(plant: &Plant, dt: f64) -> PlantInput {
     inp
 }
 
+/// The WMM's inputs as its descriptor names them: the four mecanum wheels (front-left,
+/// front-right, rear-left, rear-right), then the Gen3's seven joints.
+pub const JOINT_NAMES: [&str; PLANT_DOF as usize] = [
+    "wheel_fl", "wheel_fr", "wheel_rl", "wheel_rr", "gen3_joint_1", "gen3_joint_2",
+    "gen3_joint_3", "gen3_joint_4", "gen3_joint_5", "gen3_joint_6", "gen3_joint_7",
+];
+
+/// Who a plant process is: its `[[plant]]` name, process name and index in the file (its source
+/// id instance).
+#[derive(Debug, Clone, Copy)]
+pub struct PlantId<'a> {
+    pub name: &'a str,
+    pub process: &'a str,
+    pub index: usize,
+}
+
 /// The plant's descriptor (kind MOBILE_MANIPULATOR, 11 inputs).
-pub fn descriptor(p: &Plant, rate_hz: f64, now_ns: u64) -> DeviceDescriptor {
+pub fn descriptor(p: &Plant, source_id: u32, rate_hz: f64, now_ns: u64) -> DeviceDescriptor {
     let mut d = DeviceDescriptor::zeroed();
-    d.header = Header::valid(1, now_ns, source::PLANT);
+    d.header = Header::valid(1, now_ns, source_id);
     write_name(&mut d.name, "wmm-mecanum-gen3");
     d.kind = device_kind::MOBILE_MANIPULATOR;
     d.dof = PLANT_DOF;
     d.task_dim = 3;
     d.units = units::SI;
     d.rate_hz = rate_hz;
+    for (i, n) in JOINT_NAMES.iter().enumerate() {
+        write_name(&mut d.joint_names[i], n);
+    }
     for i in 0..4 {
         d.q_min[i] = f64::NEG_INFINITY.max(-1e3);
         d.q_max[i] = 1e3;
@@ -235,6 +254,7 @@ pub struct PlantProcess {
     state: JointState,
     truth: GroundTruth,
     seq: u64,
+    source_id: u32,
     max_dt_s: f64,
     /// The nominal cycle period, s (what the safe hold is held over).
     period_s: f64,
@@ -244,29 +264,31 @@ impl PlantProcess {
     pub fn open(
         plant: Plant,
         ports: &Ports,
+        id: PlantId,
         rate_hz: f64,
         command_timeout_ns: u64,
     ) -> Result<Self, String> {
+        let source_id = source::plant(id.index);
         let n = &ports.names;
         let e = |e: PortError| e.to_string();
         let s = |e: tandem_ipc::NameError| e.to_string();
         let desc_pub = ports
-            .publisher::<DeviceDescriptor>(&n.plant_descriptor().map_err(s)?, ChannelKind::Latched)
+            .publisher::<DeviceDescriptor>(&n.plant_descriptor(id.name).map_err(s)?, ChannelKind::Latched)
             .map_err(e)?;
         publish(
             &desc_pub,
-            &descriptor(&plant, rate_hz, tandem_runtime::clock::monotonic_ns()),
+            &descriptor(&plant, source_id, rate_hz, tandem_runtime::clock::monotonic_ns()),
         );
         let state_pub = ports
-            .publisher(&n.plant_state().map_err(s)?, ChannelKind::State)
+            .publisher(&n.plant_state(id.name).map_err(s)?, ChannelKind::State)
             .map_err(e)?;
         let truth_pub = ports
-            .publisher(&n.plant_truth().map_err(s)?, ChannelKind::Stream)
+            .publisher(&n.plant_truth(id.name).map_err(s)?, ChannelKind::Stream)
             .map_err(e)?;
         let command_sub = ports
-            .subscriber(&n.plant_command().map_err(s)?, ChannelKind::Command)
+            .subscriber(&n.plant_command(id.name).map_err(s)?, ChannelKind::Command)
             .map_err(e)?;
-        let mut status = StatusReporter::open(ports, "tandem-plant", source::PLANT).map_err(e)?;
+        let mut status = StatusReporter::open(ports, id.process, source_id).map_err(e)?;
         status.record.lifecycle = tandem_ipc::lifecycle::ACTIVE;
         let c = &plant.cfg;
         let gate = CommandGate::new(
@@ -286,6 +308,7 @@ impl PlantProcess {
             state: JointState::zeroed(),
             truth: GroundTruth::zeroed(),
             seq: 0,
+            source_id,
             max_dt_s: 5.0 / rate_hz,
             period_s: 1.0 / rate_hz,
         })
@@ -316,7 +339,7 @@ impl CycleTask for PlantProcess {
         let f_meas = p.ft.measure(&p.f_ee);
         fill_state(p, &mut self.state, &f_meas);
         self.seq += 1;
-        let mut h = Header::valid(self.seq, c.now_ns, source::PLANT);
+        let mut h = Header::valid(self.seq, c.now_ns, self.source_id);
         if !p.is_finite() {
             h.flags &= !flags::VALID;
         }

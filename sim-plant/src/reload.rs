@@ -22,18 +22,25 @@ pub struct PlantReload {
 #[derive(Debug, Clone)]
 pub struct Reloader {
     dep: DeploymentConfig,
+    /// The `[[plant]]` this process runs.
+    name: String,
     plant: PlantConfig,
 }
 
 impl Reloader {
-    pub fn new(dep: DeploymentConfig, plant: PlantConfig) -> Self {
-        Self { dep, plant }
+    pub fn new(dep: DeploymentConfig, name: &str, plant: PlantConfig) -> Self {
+        Self {
+            dep,
+            name: name.to_owned(),
+            plant,
+        }
     }
 
     /// Loads and validates `path`; refuses changes the running plant cannot take.
     pub fn load(&self, path: &Path) -> Result<PlantReload, String> {
         let dep = DeploymentConfig::load(path).map_err(|e| e.to_string())?;
-        let cfg = PlantConfig::from_table(&dep.plant).map_err(|e| e.to_string())?;
+        let (_, entry) = dep.plant_for_process(Some(&self.name))?;
+        let cfg = PlantConfig::for_plant(entry).map_err(|e| e.to_string())?;
         if dep.name != self.dep.name || dep.rate_hz != self.dep.rate_hz {
             return Err("name, rate_hz: cannot change at runtime (restart)".into());
         }

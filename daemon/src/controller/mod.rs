@@ -9,7 +9,7 @@ pub mod joint_pd;
 pub mod seed000;
 
 use crate::gains::Gains;
-use tandem_ipc::{OperatorPacket, RobotPacket, MAX_JOINTS};
+use tandem_ipc::{TaskPacket, MAX_JOINTS};
 
 /// A local device's measurement for one cycle.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -42,7 +42,7 @@ pub struct OperatorIn {
     pub dt_s: f64,
     pub devices: [DeviceIn; 2],
     /// Latest robot packet (delayed by T2) and whether it is within its budget.
-    pub robot: RobotPacket,
+    pub robot: TaskPacket,
     pub robot_fresh: bool,
 }
 
@@ -52,14 +52,14 @@ pub struct OperatorOut {
     /// Joint torques per device, N·m.
     pub torque: [[f64; MAX_JOINTS]; 2],
     /// The packet sent towards the robot (T1).
-    pub packet: OperatorPacket,
+    pub packet: TaskPacket,
 }
 
 impl Default for OperatorOut {
     fn default() -> Self {
         Self {
             torque: [[0.0; MAX_JOINTS]; 2],
-            packet: OperatorPacket::zeroed(),
+            packet: TaskPacket::zeroed(),
         }
     }
 }
@@ -77,7 +77,7 @@ pub struct RobotIn {
     pub f_ee: [f64; 3],
     pub plant_fresh: bool,
     /// Latest operator packet (delayed by T1) and whether it is within its budget.
-    pub operator: OperatorPacket,
+    pub operator: TaskPacket,
     pub operator_fresh: bool,
 }
 
@@ -89,7 +89,7 @@ pub struct RobotOut {
     /// Arm joint torques, N·m.
     pub arm_torque: [f64; 7],
     /// The packet sent towards the operators (T2).
-    pub packet: RobotPacket,
+    pub packet: TaskPacket,
 }
 
 impl Default for RobotOut {
@@ -97,7 +97,7 @@ impl Default for RobotOut {
         Self {
             wheel_velocity: [0.0; 4],
             arm_torque: [0.0; 7],
-            packet: RobotPacket::zeroed(),
+            packet: TaskPacket::zeroed(),
         }
     }
 }

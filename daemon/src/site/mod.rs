@@ -1,9 +1,9 @@
 //! The site runtime of `tandemd`: input tracking (validation, sequence, staleness watchdog),
-//! component lifecycle, e-stop latch and output conditioning. [`local`] and [`remote`] are the
-//! two sites.
+//! component lifecycle, e-stop latch and output conditioning. [`run::Site`] is one site, serving
+//! whatever its role declares; [`io`] what its controller sees.
 
-pub mod local;
-pub mod remote;
+pub mod io;
+pub mod run;
 
 use tandem_ipc::validate::SequenceGuard;
 use tandem_ipc::{lifecycle, ControlRequest, HasHeader, Limits, Validate};

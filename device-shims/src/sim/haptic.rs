@@ -108,6 +108,8 @@ impl HapticModel<2> for Pantograph {
 #[derive(Debug, Clone, PartialEq)]
 pub struct HapticInfo {
     pub name: String,
+    /// Joint names, base to tip.
+    pub joint_names: Vec<&'static str>,
     pub rate_hz: f64,
     pub q_min: Vec<f64>,
     pub q_max: Vec<f64>,
@@ -245,6 +247,9 @@ impl<M: HapticModel<N>, const N: usize> Driver for SimHaptic<M, N> {
             d.qd_max[i] = self.info.qd_max[i];
             d.torque_max[i] = self.info.torque_max[i];
         }
+        for (dst, n) in d.joint_names.iter_mut().zip(&self.info.joint_names) {
+            write_name(dst, n);
+        }
         d
     }
     fn open(&mut self) -> Result<(), DriverError> {
@@ -284,6 +289,7 @@ impl<M: HapticModel<N>, const N: usize> Driver for SimHaptic<M, N> {
 pub fn phantom_info(name: &str, rate_hz: f64) -> HapticInfo {
     HapticInfo {
         name: name.to_owned(),
+        joint_names: vec!["phantom_base", "phantom_shoulder", "phantom_elbow"],
         rate_hz,
         q_min: vec![-1.0, -0.2, -0.9],
         q_max: vec![1.0, 1.6, 1.0],
@@ -297,6 +303,7 @@ pub fn phantom_info(name: &str, rate_hz: f64) -> HapticInfo {
 pub fn pantograph_info(name: &str, rate_hz: f64) -> HapticInfo {
     HapticInfo {
         name: name.to_owned(),
+        joint_names: vec!["pantograph_left", "pantograph_right"],
         rate_hz,
         q_min: vec![-1.0, 0.5],
         q_max: vec![2.6, 4.1],
