@@ -1,9 +1,10 @@
 //! Which channels a deployment has, and the recorded sample: one variant per payload type.
 
-use tandem_ipc::names::{Direction, LinkEnd};
+use iceoryx2::prelude::ZeroCopySend;
+use tandem_ipc::names::LinkEnd;
 use tandem_ipc::{
-    ControlRequest, DeviceDescriptor, GroundTruth, JointCommand, JointState, OperatorPacket,
-    RobotPacket, ServiceNames, Status,
+    ControlRequest, DeviceDescriptor, GroundTruth, JointCommand, JointState, ServiceNames,
+    Status, TaskPacket,
 };
 use tandem_runtime::ports::ChannelKind;
 use tandem_runtime::DeploymentConfig;
@@ -15,8 +16,7 @@ pub enum Payload {
     Command(JointCommand),
     Descriptor(DeviceDescriptor),
     Truth(GroundTruth),
-    Operator(OperatorPacket),
-    Robot(RobotPacket),
+    Task(TaskPacket),
     Status(Status),
     Control(ControlRequest),
 }
@@ -29,8 +29,7 @@ impl Payload {
             Payload::Command(p) => &p.header,
             Payload::Descriptor(p) => &p.header,
             Payload::Truth(p) => &p.header,
-            Payload::Operator(p) => &p.header,
-            Payload::Robot(p) => &p.header,
+            Payload::Task(p) => &p.header,
             Payload::Status(p) => &p.header,
             Payload::Control(p) => &p.header,
         }
@@ -54,24 +53,26 @@ pub enum PayloadKind {
     Command,
     Descriptor,
     Truth,
-    Operator,
-    Robot,
+    Task,
     Status,
     Control,
 }
 
 impl PayloadKind {
-    /// The iceoryx2 type name (versioned), used as the MCAP schema name.
+    /// The iceoryx2 type name (versioned), used as the MCAP schema name: the payload type's
+    /// own `ZeroCopySend::type_name()`, so the recorder can never disagree with the wire.
     pub fn type_name(self) -> &'static str {
-        match self {
-            PayloadKind::State => "tandem.JointState.v1",
-            PayloadKind::Command => "tandem.JointCommand.v1",
-            PayloadKind::Descriptor => "tandem.DeviceDescriptor.v1",
-            PayloadKind::Truth => "tandem.GroundTruth.v1",
-            PayloadKind::Operator => "tandem.OperatorPacket.v1",
-            PayloadKind::Robot => "tandem.RobotPacket.v1",
-            PayloadKind::Status => "tandem.Status.v1",
-            PayloadKind::Control => "tandem.ControlRequest.v1",
+        // SAFETY: `type_name` only reads the name the derive attached to the type.
+        unsafe {
+            match self {
+                PayloadKind::State => JointState::type_name(),
+                PayloadKind::Command => JointCommand::type_name(),
+                PayloadKind::Descriptor => DeviceDescriptor::type_name(),
+                PayloadKind::Truth => GroundTruth::type_name(),
+                PayloadKind::Task => TaskPacket::type_name(),
+                PayloadKind::Status => Status::type_name(),
+                PayloadKind::Control => ControlRequest::type_name(),
+            }
         }
     }
 }
@@ -89,7 +90,7 @@ pub struct ChannelSpec {
 }
 
 /// Every publish-subscribe channel of a deployment: device states, commands and descriptors,
-/// the plant's, the four teleoperation link ends (before and after the relay), ground truth,
+/// every plant's and its ground truth, both ends of every link (before and after the relay),
 /// status and control.
 pub fn deployment_channels(dep: &DeploymentConfig) -> Result<Vec<ChannelSpec>, String> {
     let dn = tandem_ipc::DeploymentName::new(&dep.name).map_err(|e| e.to_string())?;
@@ -125,36 +126,40 @@ pub fn deployment_channels(dep: &DeploymentConfig) -> Result<Vec<ChannelSpec>, S
             None,
         ));
     }
-    v.push(ch(
-        e(n.plant_state())?,
-        PayloadKind::State,
-        ChannelKind::State,
-        cycle,
-    ));
-    v.push(ch(
-        e(n.plant_command())?,
-        PayloadKind::Command,
-        ChannelKind::Command,
-        cycle,
-    ));
-    v.push(ch(
-        e(n.plant_descriptor())?,
-        PayloadKind::Descriptor,
-        ChannelKind::Latched,
-        None,
-    ));
-    v.push(ch(
-        e(n.plant_truth())?,
-        PayloadKind::Truth,
-        ChannelKind::Stream,
-        cycle,
-    ));
-    for (dir, kind) in [
-        (Direction::OperatorToRobot, PayloadKind::Operator),
-        (Direction::RobotToOperator, PayloadKind::Robot),
-    ] {
+    for p in &dep.plants {
+        v.push(ch(
+            e(n.plant_state(&p.name))?,
+            PayloadKind::State,
+            ChannelKind::State,
+            cycle,
+        ));
+        v.push(ch(
+            e(n.plant_command(&p.name))?,
+            PayloadKind::Command,
+            ChannelKind::Command,
+            cycle,
+        ));
+        v.push(ch(
+            e(n.plant_descriptor(&p.name))?,
+            PayloadKind::Descriptor,
+            ChannelKind::Latched,
+            None,
+        ));
+        v.push(ch(
+            e(n.plant_truth(&p.name))?,
+            PayloadKind::Truth,
+            ChannelKind::Stream,
+            cycle,
+        ));
+    }
+    for l in &dep.links {
         for end in [LinkEnd::Tx, LinkEnd::Rx] {
-            v.push(ch(e(n.teleop(dir, end))?, kind, ChannelKind::Stream, cycle));
+            v.push(ch(
+                e(n.link(&l.name, end))?,
+                PayloadKind::Task,
+                ChannelKind::Stream,
+                cycle,
+            ));
         }
     }
     // ~10 Hz from each of many publishers: no single nominal rate

@@ -44,6 +44,10 @@ impl<'a> J<'a> {
         }
         s.push(']');
     }
+    fn texts(&mut self, k: &str, v: impl Iterator<Item = String>) {
+        let a: Vec<Value> = v.map(Value::String).collect();
+        self.key(k).push_str(&Value::Array(a).to_string());
+    }
     fn text(&mut self, k: &str, v: &str) {
         let escaped = Value::String(v.to_owned()).to_string();
         self.key(k).push_str(&escaped);
@@ -126,6 +130,7 @@ pub fn encode(p: &Payload, out: &mut String) {
             o.arr("q_max", &d.q_max[..n]);
             o.arr("qd_max", &d.qd_max[..n]);
             o.arr("torque_max", &d.torque_max[..n]);
+            o.texts("joint_names", d.joint_names[..n].iter().map(read_name));
         }
         Payload::Truth(t) => {
             o.arr("x_ee", &t.x_ee);
@@ -137,8 +142,7 @@ pub fn encode(p: &Payload, out: &mut String) {
             o.int("in_contact", u64::from(t.in_contact));
             o.num("sim_time_s", t.sim_time_s);
         }
-        Payload::Operator(p) => signals(&mut o, p.channel_count, &p.channels),
-        Payload::Robot(p) => signals(&mut o, p.channel_count, &p.channels),
+        Payload::Task(p) => signals(&mut o, p.channel_count, &p.channels),
         Payload::Status(s) => {
             o.text("process", &read_name(&s.process));
             o.int("lifecycle", u64::from(s.lifecycle));
@@ -199,6 +203,10 @@ pub fn schema(kind: PayloadKind) -> Value {
             p.extend(ints(&["kind", "dof", "task_dim"]));
             p.insert("rate_hz".into(), json!({"type": "number"}));
             arrays(&mut p, &["q_min", "q_max", "qd_max", "torque_max"]);
+            p.insert(
+                "joint_names".into(),
+                json!({"type": "array", "items": {"type": "string"}}),
+            );
         }
         PayloadKind::Truth => {
             arrays(&mut p, &["x_ee", "mp_pose", "contact_force"]);
@@ -206,7 +214,7 @@ pub fn schema(kind: PayloadKind) -> Value {
             p.insert("sim_time_s".into(), json!({"type": ["number", "null"]}));
             p.extend(ints(&["collisions", "in_collision", "in_contact"]));
         }
-        PayloadKind::Operator | PayloadKind::Robot => {
+        PayloadKind::Task => {
             let mut sig = ints(&["dim"]);
             arrays(&mut sig, &["x", "xd", "f"]);
             p.insert(
@@ -247,7 +255,7 @@ pub fn schema(kind: PayloadKind) -> Value {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use tandem_ipc::{JointState, OperatorPacket};
+    use tandem_ipc::{JointState, TaskPacket};
 
     #[test]
     fn encodes_valid_json_cut_to_count() {
@@ -266,11 +274,11 @@ mod tests {
         assert!(v["q"][1].is_null());
         assert_eq!(v["qd"][0].as_f64(), Some(1e-9));
 
-        let mut p = OperatorPacket::zeroed();
+        let mut p = TaskPacket::zeroed();
         p.channel_count = 1;
         p.channels[0].dim = 3;
         p.channels[0].x = [0.1, 0.2, 0.3, 9.0, 9.0, 9.0];
-        encode(&Payload::Operator(p), &mut out);
+        encode(&Payload::Task(p), &mut out);
         let v: Value = serde_json::from_str(&out).unwrap();
         assert_eq!(v["channels"][0]["x"][2].as_f64(), Some(0.3));
         assert_eq!(v["channels"].as_array().unwrap().len(), 1);
@@ -283,8 +291,7 @@ mod tests {
             PayloadKind::Command,
             PayloadKind::Descriptor,
             PayloadKind::Truth,
-            PayloadKind::Operator,
-            PayloadKind::Robot,
+            PayloadKind::Task,
             PayloadKind::Status,
             PayloadKind::Control,
         ] {

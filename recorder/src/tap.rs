@@ -6,8 +6,7 @@
 use crate::channels::{ChannelSpec, Entry, Payload, PayloadKind};
 use crossbeam::queue::ArrayQueue;
 use tandem_ipc::{
-    ControlRequest, DeviceDescriptor, GroundTruth, JointCommand, JointState, OperatorPacket,
-    RobotPacket, Status,
+    ControlRequest, DeviceDescriptor, GroundTruth, JointCommand, JointState, Status, TaskPacket,
 };
 use tandem_runtime::ports::{drain, Ports, Sub};
 
@@ -123,8 +122,7 @@ pub fn open_all(ports: &Ports, specs: &[ChannelSpec]) -> Result<Vec<Box<dyn Tap>
                     typed::<DeviceDescriptor>(ports, i, s, Payload::Descriptor)
                 }
                 PayloadKind::Truth => typed::<GroundTruth>(ports, i, s, Payload::Truth),
-                PayloadKind::Operator => typed::<OperatorPacket>(ports, i, s, Payload::Operator),
-                PayloadKind::Robot => typed::<RobotPacket>(ports, i, s, Payload::Robot),
+                PayloadKind::Task => typed::<TaskPacket>(ports, i, s, Payload::Task),
                 PayloadKind::Status => typed::<Status>(ports, i, s, Payload::Status),
                 PayloadKind::Control => typed::<ControlRequest>(ports, i, s, Payload::Control),
             }
