@@ -12,13 +12,15 @@
 //! to channels; for the seed-000 operator site it is, per 1 kHz cycle:
 //!
 //! 1. [`teleop_primary::PrimaryOperatorSite`] / [`teleop_secondary::SecondaryOperatorSite`]:
-//!    filter states → required Cartesian velocity/acceleration (60)/(48) + outgoing packet;
-//! 2. model: q̇ʳ = J†ẋʳ, q̈ʳ (via [`adaptive::reference_joint_accel`]), regressor Y;
+//!    filter states → required Cartesian velocity/acceleration (60)/(48d) + outgoing packet;
+//! 2. model: q̇ʳ = J†ẋʳ, q̈ʳ (via [`adaptive::local_reference_joint_motion`]), regressor Y;
 //! 3. [`adaptive::AdaptiveLaw`]: (13)–(19) → joint torques;
 //!
-//! and for the robot site [`teleop_primary::PrimaryRobotSite`] + [`teleop_secondary::SecondaryRobotSite`]
-//! → [`task_priority::required_joint_velocity`] (30) with [`singularity`] (35)–(37) →
-//! [`adaptive::AdaptiveLaw`] (15) → [`admittance::Admittance`] for the velocity-driven wheels.
+//! and for the robot site [`teleop_primary::PrimaryRobotSite`] +
+//! [`teleop_secondary::SecondaryRobotSite`] → [`task_priority::eq30_required_joint_motion`] (30)
+//! with [`singularity`] (35)–(37) → [`adaptive::remote_reference_joint_motion`] and
+//! [`adaptive::AdaptiveLaw`] (15)–(16) → [`admittance::Admittance`] for the velocity-driven wheels.
+//! All four teleop site laws are one [`teleop_site::TeleopSite`] running each its own equation.
 //!
 //! Later schemes (seed 001: several operators on one object with internal-force control; seed
 //! 003: dual-arm adaptive hybrid position/force control) add new `Law` implementations and a
@@ -36,6 +38,7 @@ pub mod singularity;
 pub mod task_priority;
 pub mod teleop_primary;
 pub mod teleop_secondary;
+pub mod teleop_site;
 pub mod trajectory;
 
 use core::fmt;

@@ -14,77 +14,11 @@
 
 use nalgebra::SVector;
 
-use super::force_filter::{FilteredForce, FilteredKinematics, PointFilters};
-use super::{check_finite, check_positive, Law, LawError};
-
-/// Diagonal gains of one teleoperation subsystem (i = 1 primary, i = 2 secondary), per axis.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TeleopGains<const N: usize> {
-    /// Position scaling k_p (remote = k_p · local), dimensionless, > 0.
-    pub k_p: SVector<f64, N>,
-    /// Force scaling k_f (local force = k_f⁻¹ · remote force), dimensionless, > 0.
-    pub k_f: SVector<f64, N>,
-    /// Λ (1/s), > 0.
-    pub lambda_per_s: SVector<f64, N>,
-    /// Υ (s/kg), > 0.
-    pub upsilon_s_per_kg: SVector<f64, N>,
-    /// ε (dimensionless); must exceed −2 − C⁻¹Λ (42)/(43); Table II uses (45).
-    pub epsilon: SVector<f64, N>,
-    /// Filter bandwidth C of (17) (rad/s), > 0.
-    pub bandwidth_rad_s: SVector<f64, N>,
-}
-
-impl<const N: usize> TeleopGains<N> {
-    /// Checks ranges: k_p, k_f, Λ, Υ, C > 0 and finite; ε finite and > −2 − C⁻¹Λ.
-    pub fn validate(&self) -> Result<(), LawError> {
-        check_positive("k_p", &self.k_p)?;
-        check_positive("k_f", &self.k_f)?;
-        check_positive("lambda_per_s", &self.lambda_per_s)?;
-        check_positive("upsilon_s_per_kg", &self.upsilon_s_per_kg)?;
-        check_positive("bandwidth_rad_s", &self.bandwidth_rad_s)?;
-        check_finite("epsilon", &self.epsilon)?;
-        for i in 0..N {
-            let bound =
-                super::epsilon::epsilon_lower_bound(self.lambda_per_s[i], self.bandwidth_rad_s[i]);
-            if self.epsilon[i] <= bound {
-                return Err(LawError::InvalidGain {
-                    field: "epsilon",
-                    value: self.epsilon[i],
-                    allowed: "must be > -2 - lambda/C (Eqs. (42)/(43))",
-                });
-            }
-        }
-        Ok(())
-    }
-}
-
-/// What one site sends the other each cycle: its filtered position, velocity, acceleration and
-/// force (with derivative). Both directions use this shape; the MP side sends a zero force.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct SitePacket<const N: usize> {
-    /// x̃, x̃̇ = C(x − x̃), x̃̈ = C(ẋ − x̃̇).
-    pub kin: FilteredKinematics<N>,
-    /// f̃ and f̃̇ = C(f − f̃).
-    pub force: FilteredForce<N>,
-}
-
-/// A required Cartesian velocity ẋʳ and its analytic time derivative ẍʳ.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RequiredMotion<const N: usize> {
-    /// ẋʳ (m/s).
-    pub xdot_m_s: SVector<f64, N>,
-    /// ẍʳ = d/dt ẋʳ (m/s²).
-    pub xddot_m_s2: SVector<f64, N>,
-}
-
-impl<const N: usize> Default for RequiredMotion<N> {
-    fn default() -> Self {
-        Self {
-            xdot_m_s: SVector::zeros(),
-            xddot_m_s2: SVector::zeros(),
-        }
-    }
-}
+use super::force_filter::{FilteredForce, FilteredKinematics};
+pub use super::teleop_site::{
+    PointMeasurement, RequiredMotion, SitePacket, TeleopGains, TeleopSiteInput, TeleopSiteOutput,
+};
+use super::teleop_site::{SiteEquation, TeleopSite};
 
 /// Eq. (38), no delay: the first local robot's required velocity
 /// ẋʳ_1lo = k_p1⁻¹{x̃̇_ee + Λ1(x̃_ee − k_p1 x_1lo) − Υ1[f̃_ee − (k_f1 + k_p1) f̃_1h]} − ε1 x̃̇_1lo.
@@ -214,151 +148,62 @@ pub fn eq61_remote_required_motion<const N: usize>(
     }
 }
 
-/// Measurements of one Cartesian point for one cycle (raw, unfiltered).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PointMeasurement<const N: usize> {
-    /// x (m).
-    pub x_m: SVector<f64, N>,
-    /// ẋ (m/s), from the encoders via the Jacobian.
-    pub xdot_m_s: SVector<f64, N>,
-    /// Raw F/T force f (N): f_ih on a local robot (force the operator exerts), f_ee on the EE.
-    pub f_n: SVector<f64, N>,
-}
+/// (60) as a [`SiteEquation`]: the operator-site primary law.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Eq60;
 
-impl<const N: usize> Default for PointMeasurement<N> {
-    fn default() -> Self {
-        Self {
-            x_m: SVector::zeros(),
-            xdot_m_s: SVector::zeros(),
-            f_n: SVector::zeros(),
-        }
+impl<const N: usize> SiteEquation<N> for Eq60 {
+    type Input = TeleopSiteInput<N>;
+
+    fn own(input: &TeleopSiteInput<N>) -> &PointMeasurement<N> {
+        &input.own
+    }
+
+    fn required_motion(
+        &self,
+        g: &TeleopGains<N>,
+        m: &PointMeasurement<N>,
+        kin: &FilteredKinematics<N>,
+        force: &FilteredForce<N>,
+        input: &TeleopSiteInput<N>,
+    ) -> RequiredMotion<N> {
+        eq60_local_required_motion(g, &m.x_m, &m.xdot_m_s, kin, force, &input.remote)
     }
 }
 
-/// Input of a teleop site law: own raw measurement + the latest packet from the other site.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct TeleopSiteInput<const N: usize> {
-    /// This site's point (x, ẋ, raw f).
-    pub own: PointMeasurement<N>,
-    /// The other site's packet as received (already delayed by the channel).
-    pub remote: SitePacket<N>,
-}
+/// (61) as a [`SiteEquation`]: the robot-site primary law.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Eq61;
 
-/// Output of a teleop site law.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct TeleopSiteOutput<const N: usize> {
-    /// ẋʳ and ẍʳ for this site's joint-level controller.
-    pub required: RequiredMotion<N>,
-    /// This site's filtered force f̃ and f̃̇ (for ρ of (13)/(15) and its derivative).
-    pub force: FilteredForce<N>,
-    /// The packet to send to the other site this cycle.
-    pub packet: SitePacket<N>,
+impl<const N: usize> SiteEquation<N> for Eq61 {
+    type Input = TeleopSiteInput<N>;
+
+    fn own(input: &TeleopSiteInput<N>) -> &PointMeasurement<N> {
+        &input.own
+    }
+
+    fn required_motion(
+        &self,
+        g: &TeleopGains<N>,
+        m: &PointMeasurement<N>,
+        kin: &FilteredKinematics<N>,
+        _force: &FilteredForce<N>,
+        input: &TeleopSiteInput<N>,
+    ) -> RequiredMotion<N> {
+        eq61_remote_required_motion(g, &m.x_m, &m.xdot_m_s, kin, &input.remote)
+    }
 }
 
 /// Operator-site primary law: filters of x_1lo and f_1h (17) + Eq. (60).
-#[derive(Debug, Clone, Copy)]
-pub struct PrimaryOperatorSite<const N: usize> {
-    gains: TeleopGains<N>,
-    filters: PointFilters<N>,
-    active: bool,
-}
+pub type PrimaryOperatorSite<const N: usize> = TeleopSite<Eq60, N>;
 
 /// Robot-site primary law: filters of x_ee and f_ee (17) + Eq. (61).
-#[derive(Debug, Clone, Copy)]
-pub struct PrimaryRobotSite<const N: usize> {
-    gains: TeleopGains<N>,
-    filters: PointFilters<N>,
-    active: bool,
-}
-
-macro_rules! impl_site_law {
-    ($ty:ident, $compute:ident) => {
-        impl<const N: usize> $ty<N> {
-            /// A law with validated gains, inactive until `activate`.
-            pub fn new(gains: TeleopGains<N>) -> Result<Self, LawError> {
-                gains.validate()?;
-                Ok(Self {
-                    gains,
-                    filters: PointFilters::new(gains.bandwidth_rad_s),
-                    active: false,
-                })
-            }
-
-            /// The gains in use.
-            pub fn gains(&self) -> &TeleopGains<N> {
-                &self.gains
-            }
-        }
-
-        impl<const N: usize> Law for $ty<N> {
-            type Config = TeleopGains<N>;
-            type Input = TeleopSiteInput<N>;
-            type Output = TeleopSiteOutput<N>;
-
-            fn configure(&mut self, config: &TeleopGains<N>) -> Result<(), LawError> {
-                config.validate()?;
-                self.gains = *config;
-                self.filters.position.set_bandwidth(config.bandwidth_rad_s);
-                self.filters.force.set_bandwidth(config.bandwidth_rad_s);
-                Ok(())
-            }
-
-            fn activate(&mut self, input: &TeleopSiteInput<N>) {
-                self.filters.reset(&input.own.x_m, &input.own.f_n);
-                self.active = true;
-            }
-
-            fn step(
-                &mut self,
-                dt_s: f64,
-                input: &TeleopSiteInput<N>,
-                out: &mut TeleopSiteOutput<N>,
-            ) {
-                let m = &input.own;
-                // 1. outputs from the previous filter states and the current raw measurement
-                let (kin, force) = self.filters.read(&m.x_m, &m.xdot_m_s, &m.f_n);
-                out.required = $compute(&self.gains, m, &kin, &force, &input.remote);
-                out.force = force;
-                out.packet = SitePacket { kin, force };
-                // 2. then advance the filters over this cycle
-                if self.active {
-                    self.filters.step(dt_s, &m.x_m, &m.f_n);
-                }
-            }
-
-            fn deactivate(&mut self) {
-                self.active = false;
-            }
-        }
-    };
-}
-
-fn operator_site_motion<const N: usize>(
-    g: &TeleopGains<N>,
-    m: &PointMeasurement<N>,
-    kin: &FilteredKinematics<N>,
-    force: &FilteredForce<N>,
-    remote: &SitePacket<N>,
-) -> RequiredMotion<N> {
-    eq60_local_required_motion(g, &m.x_m, &m.xdot_m_s, kin, force, remote)
-}
-
-fn robot_site_motion<const N: usize>(
-    g: &TeleopGains<N>,
-    m: &PointMeasurement<N>,
-    kin: &FilteredKinematics<N>,
-    _force: &FilteredForce<N>,
-    remote: &SitePacket<N>,
-) -> RequiredMotion<N> {
-    eq61_remote_required_motion(g, &m.x_m, &m.xdot_m_s, kin, remote)
-}
-
-impl_site_law!(PrimaryOperatorSite, operator_site_motion);
-impl_site_law!(PrimaryRobotSite, robot_site_motion);
+pub type PrimaryRobotSite<const N: usize> = TeleopSite<Eq61, N>;
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::laws::{Law, LawError};
     use nalgebra::Vector3;
 
     pub(crate) fn table2_primary() -> TeleopGains<3> {

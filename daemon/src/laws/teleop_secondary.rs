@@ -17,11 +17,12 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use super::force_filter::{FilteredForce, FilteredKinematics, PointFilters};
-use super::teleop_primary::{
-    PointMeasurement, RequiredMotion, SitePacket, TeleopGains, TeleopSiteInput, TeleopSiteOutput,
+use super::force_filter::{FilteredForce, FilteredKinematics};
+use super::teleop_site::{
+    PointMeasurement, RequiredMotion, SiteEquation, SitePacket, TeleopGains, TeleopSite,
+    TeleopSiteInput,
 };
-use super::{Law, LawError};
+use super::LawError;
 
 /// Eq. (48), no delay (with x̃̇_mp, see module doc): the second local robot's required velocity
 /// ẋʳ_2lo = k_p2⁻¹[x̃̇_mp + Λ2(x̃_mp − k_p2 x_2lo) + Υ2(k_f2 + k_p2) f̃_2h] − ε2 x̃̇_2lo.
@@ -159,66 +160,31 @@ pub fn eq49_delayed_remote_required_motion<const N: usize>(
     }
 }
 
-/// Operator-site secondary law: filters of x_2lo and f_2h (17) + (48d).
-#[derive(Debug, Clone, Copy)]
-pub struct SecondaryOperatorSite<const N: usize> {
-    gains: TeleopGains<N>,
-    filters: PointFilters<N>,
-    active: bool,
-}
+/// (48d) as a [`SiteEquation`]: the operator-site secondary law.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Eq48d;
 
-impl<const N: usize> SecondaryOperatorSite<N> {
-    /// A law with validated gains, inactive until `activate`.
-    pub fn new(gains: TeleopGains<N>) -> Result<Self, LawError> {
-        gains.validate()?;
-        Ok(Self {
-            gains,
-            filters: PointFilters::new(gains.bandwidth_rad_s),
-            active: false,
-        })
-    }
-}
-
-impl<const N: usize> Law for SecondaryOperatorSite<N> {
-    type Config = TeleopGains<N>;
+impl<const N: usize> SiteEquation<N> for Eq48d {
     type Input = TeleopSiteInput<N>;
-    type Output = TeleopSiteOutput<N>;
 
-    fn configure(&mut self, config: &TeleopGains<N>) -> Result<(), LawError> {
-        config.validate()?;
-        self.gains = *config;
-        self.filters.position.set_bandwidth(config.bandwidth_rad_s);
-        self.filters.force.set_bandwidth(config.bandwidth_rad_s);
-        Ok(())
+    fn own(input: &TeleopSiteInput<N>) -> &PointMeasurement<N> {
+        &input.own
     }
 
-    fn activate(&mut self, input: &TeleopSiteInput<N>) {
-        self.filters.reset(&input.own.x_m, &input.own.f_n);
-        self.active = true;
-    }
-
-    fn step(&mut self, dt_s: f64, input: &TeleopSiteInput<N>, out: &mut TeleopSiteOutput<N>) {
-        let m = &input.own;
-        let (kin, force) = self.filters.read(&m.x_m, &m.xdot_m_s, &m.f_n);
-        out.required = eq48_delayed_local_required_motion(
-            &self.gains,
-            &m.x_m,
-            &m.xdot_m_s,
-            &kin,
-            &force,
-            &input.remote,
-        );
-        out.force = force;
-        out.packet = SitePacket { kin, force };
-        if self.active {
-            self.filters.step(dt_s, &m.x_m, &m.f_n);
-        }
-    }
-
-    fn deactivate(&mut self) {
-        self.active = false;
+    fn required_motion(
+        &self,
+        g: &TeleopGains<N>,
+        m: &PointMeasurement<N>,
+        kin: &FilteredKinematics<N>,
+        force: &FilteredForce<N>,
+        input: &TeleopSiteInput<N>,
+    ) -> RequiredMotion<N> {
+        eq48_delayed_local_required_motion(g, &m.x_m, &m.xdot_m_s, kin, force, &input.remote)
     }
 }
+
+/// Operator-site secondary law: filters of x_2lo and f_2h (17) + (48d).
+pub type SecondaryOperatorSite<const N: usize> = TeleopSite<Eq48d, N>;
 
 /// Input of the robot-site secondary law.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -247,14 +213,42 @@ impl<const N2: usize, const N1: usize> Default for SecondaryRobotInput<N2, N1> {
     }
 }
 
-/// Robot-site secondary law: filter of x_mp (17) + (49d).
-#[derive(Debug, Clone, Copy)]
-pub struct SecondaryRobotSite<const N2: usize, const N1: usize> {
-    gains: TeleopGains<N2>,
-    upsilon1_s_per_kg: SVector<f64, N1>,
-    filters: PointFilters<N2>,
-    active: bool,
+/// (49d) as a [`SiteEquation`]: the robot-site secondary law. The MP has no force sensor;
+/// Υ1 (the primary subsystem's, N1 axes) weighs the EE-force coupling.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Eq49d<const N1: usize> {
+    /// Υ1 (s/kg).
+    pub upsilon1_s_per_kg: SVector<f64, N1>,
 }
+
+impl<const N2: usize, const N1: usize> SiteEquation<N2> for Eq49d<N1> {
+    type Input = SecondaryRobotInput<N2, N1>;
+    const SENSES_FORCE: bool = false;
+
+    fn own(input: &SecondaryRobotInput<N2, N1>) -> &PointMeasurement<N2> {
+        &input.own
+    }
+
+    fn required_motion(
+        &self,
+        g: &TeleopGains<N2>,
+        m: &PointMeasurement<N2>,
+        kin: &FilteredKinematics<N2>,
+        _force: &FilteredForce<N2>,
+        input: &SecondaryRobotInput<N2, N1>,
+    ) -> RequiredMotion<N2> {
+        let coupling = ee_force_coupling(
+            &input.j2_j1pinv,
+            &input.j2_j1pinv_dot,
+            &self.upsilon1_s_per_kg,
+            &input.ft_ee,
+        );
+        eq49_delayed_remote_required_motion(g, &m.x_m, &m.xdot_m_s, kin, &input.remote, &coupling)
+    }
+}
+
+/// Robot-site secondary law: filter of x_mp (17) + (49d).
+pub type SecondaryRobotSite<const N2: usize, const N1: usize> = TeleopSite<Eq49d<N1>, N2>;
 
 impl<const N2: usize, const N1: usize> SecondaryRobotSite<N2, N1> {
     /// A law with validated gains; `upsilon1_s_per_kg` is the primary subsystem's Υ1.
@@ -264,63 +258,7 @@ impl<const N2: usize, const N1: usize> SecondaryRobotSite<N2, N1> {
     ) -> Result<Self, LawError> {
         gains.validate()?;
         super::check_positive("upsilon1_s_per_kg", &upsilon1_s_per_kg)?;
-        Ok(Self {
-            gains,
-            upsilon1_s_per_kg,
-            filters: PointFilters::new(gains.bandwidth_rad_s),
-            active: false,
-        })
-    }
-}
-
-impl<const N2: usize, const N1: usize> Law for SecondaryRobotSite<N2, N1> {
-    type Config = TeleopGains<N2>;
-    type Input = SecondaryRobotInput<N2, N1>;
-    type Output = TeleopSiteOutput<N2>;
-
-    fn configure(&mut self, config: &TeleopGains<N2>) -> Result<(), LawError> {
-        config.validate()?;
-        self.gains = *config;
-        self.filters.position.set_bandwidth(config.bandwidth_rad_s);
-        self.filters.force.set_bandwidth(config.bandwidth_rad_s);
-        Ok(())
-    }
-
-    fn activate(&mut self, input: &Self::Input) {
-        self.filters.reset(&input.own.x_m, &SVector::zeros());
-        self.active = true;
-    }
-
-    fn step(&mut self, dt_s: f64, input: &Self::Input, out: &mut TeleopSiteOutput<N2>) {
-        let m = &input.own;
-        let zero = SVector::<f64, N2>::zeros();
-        let (kin, _) = self.filters.read(&m.x_m, &m.xdot_m_s, &zero);
-        let coupling = ee_force_coupling(
-            &input.j2_j1pinv,
-            &input.j2_j1pinv_dot,
-            &self.upsilon1_s_per_kg,
-            &input.ft_ee,
-        );
-        out.required = eq49_delayed_remote_required_motion(
-            &self.gains,
-            &m.x_m,
-            &m.xdot_m_s,
-            &kin,
-            &input.remote,
-            &coupling,
-        );
-        out.force = FilteredForce::default();
-        out.packet = SitePacket {
-            kin,
-            force: FilteredForce::default(),
-        };
-        if self.active {
-            self.filters.step(dt_s, &m.x_m, &zero);
-        }
-    }
-
-    fn deactivate(&mut self) {
-        self.active = false;
+        Self::with_equation(gains, Eq49d { upsilon1_s_per_kg })
     }
 }
 
