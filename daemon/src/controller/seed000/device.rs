@@ -1,5 +1,6 @@
-//! One local device (Phantom, pantograph): its measurement in task coordinates and its adaptive
-//! joint controller (13)–(14) with the update (18)–(19), the part of its cycle after the teleop law.
+//! One local device (Phantom, pantograph): its measurement in task coordinates and its
+//! adaptive joint controller (13)–(14) with the update (18)–(19), the part of its cycle after
+//! the teleop law.
 
 use nalgebra::{SMatrix, SVector};
 

@@ -22,8 +22,9 @@
 //!   packet (x_re = k_p x̃_lo at that instant): a robot site restarted mid-task re-couples
 //!   without a jump (at a normal start x̃_lo ≈ 0 and nothing changes).
 //! - **Device → teleop frames.** Each device's FK frame is rotated into its task's teleop frame
-//!   ([`TaskFrames`](crate::config::TaskFrames), from the scenario's `frame_rotation`) before any law sees it: x, J, J̇ and
-//!   the handle force alike, so the torques computed with R·J need no back-rotation.
+//!   ([`TaskFrames`](crate::config::TaskFrames), from the scenario's `frame_rotation`) before
+//!   any law sees it: x, J, J̇ and the handle force alike, so the torques computed with R·J need
+//!   no back-rotation.
 //! - **Weighting W = I** for every pseudoinverse (the paper leaves W_γ open).
 //! - **Wire format carries x̃, x̃̇, f̃ only** (`TaskSignal`), not x̃̈ and f̃̇ of the other site.
 //!   The reference accelerations therefore use zero for the *remote* x̃̈ and f̃̇ (their own-site

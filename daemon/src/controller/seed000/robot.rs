@@ -390,8 +390,8 @@ impl Seed000Robot {
         }
     }
 
-    /// The terms of (30) with J_1re† and the damped (36) (J_2re N_1re)† (k_d of (37)), W = I;
-    /// the last valid terms if this cycle's are not finite.
+    /// Eqs. (30), (36): the terms of the resolution, J_1re† and the damped (J_2re N_1re)† with
+    /// k_d of (37), W = I; the last valid terms if this cycle's are not finite.
     fn priority_terms(
         &mut self,
         k: &WmmKinematics,
@@ -600,8 +600,8 @@ impl Seed000Robot {
         tau
     }
 
-    /// E_re τ_re with E_re = I: the arm torques straight to the arm, the wheel torques τ_mp
-    /// through the admittance into wheel velocity set-points. Returns τ_mp.
+    /// E_re τ_re of (10) with E_re = I: the arm torques straight to the arm, the wheel torques
+    /// τ_mp through the admittance (Sec. VI-B) into wheel velocity set-points. Returns τ_mp.
     fn actuate(
         &mut self,
         dt: f64,

@@ -15,7 +15,8 @@ pub(super) fn finite_or_zero(v: f64) -> f64 {
     }
 }
 
-/// A received channel as a law packet (the remote x̃̈, f̃̇ are not on the wire → 0, see the `seed000` module doc).
+/// A received channel as a law packet (the remote x̃̈, f̃̇ are not on the wire → 0, see the
+/// `seed000` module doc).
 pub(super) fn packet_in<const N: usize>(s: &TaskSignal) -> SitePacket<N> {
     let mut p = SitePacket::<N>::default();
     let dim = (s.dim as usize).min(N);
