@@ -6,7 +6,6 @@ use std::path::Path;
 use tandem_daemon::analysis::{analyze, render_text, StabilityReport};
 use tandem_daemon::config::ControllerConfig;
 use tandem_relay::RelayConfig;
-use tandem_runtime::config::section;
 use tandem_runtime::DeploymentConfig;
 use tandem_shim::sim::scenario::{script_for_task, SimDeviceParams};
 use tandem_shim::sim::Script;
@@ -18,7 +17,12 @@ pub struct CheckReport {
     pub valid: bool,
     pub law: String,
     pub profile: String,
+    /// Each site: name, role, scheme.
+    pub sites: Vec<String>,
     pub devices: Vec<String>,
+    pub plants: Vec<String>,
+    /// Each link: name, ends, configured delay.
+    pub links: Vec<String>,
     pub t1_ms: f64,
     pub t2_ms: f64,
     pub stability: Option<StabilityReport>,
@@ -31,11 +35,17 @@ pub fn validate_sections(
     dep: &DeploymentConfig,
     dir: &Path,
 ) -> Result<(RelayConfig, ControllerConfig, tandem_daemon::gains::Gains), String> {
-    let relay: RelayConfig = section(&dep.relay, "relay").map_err(|e| e.to_string())?;
+    let relay = RelayConfig::from_deployment(dep).map_err(|e| e.to_string())?;
     relay.validate().map_err(|e| e.to_string())?;
     let (ctl, gains) =
         ControllerConfig::from_deployment(dep, Some(dir)).map_err(|e| e.to_string())?;
-    tandem_plant::PlantConfig::from_table(&dep.plant).map_err(|e| e.to_string())?;
+    for site in &dep.sites {
+        ControllerConfig::for_site(dep, site, Some(dir)).map_err(|e| e.to_string())?;
+    }
+    tandem_daemon::scheme::check_topology(dep).map_err(|e| e.to_string())?;
+    for p in &dep.plants {
+        tandem_plant::PlantConfig::for_plant(p).map_err(|e| e.to_string())?;
+    }
     for (i, d) in dep.devices.iter().enumerate() {
         if d.driver != "sim" {
             continue;
@@ -69,7 +79,12 @@ pub fn check(path: Option<&Path>) -> Result<CheckReport, String> {
         let _ = std::fs::remove_dir_all(&dir);
     }
     let (relay, ctl, gains) = checked?;
-    let stability = if gains.primary.is_some() || gains.secondary.is_some() {
+    let analysed = dep.sites.iter().any(|s| {
+        dep.site_scheme(s)
+            .and_then(tandem_daemon::scheme::find)
+            .is_some_and(|x| x.has_analysis())
+    });
+    let stability = if analysed && (gains.primary.is_some() || gains.secondary.is_some()) {
         Some(analyze(&gains, &ctl.analysis).map_err(|e| e.to_string())?)
     } else {
         None
@@ -79,13 +94,39 @@ pub fn check(path: Option<&Path>) -> Result<CheckReport, String> {
         valid: true,
         law: ctl.law,
         profile: ctl.profile,
+        sites: dep
+            .sites
+            .iter()
+            .map(|s| {
+                let scheme = dep.site_scheme(s).unwrap_or("joint-pd");
+                format!("{} ({scheme} {})", s.name, s.role)
+            })
+            .collect(),
         devices: dep
             .devices
             .iter()
-            .map(|d| format!("{} ({}, {})", d.name, d.model, d.task))
+            .map(|d| format!("{} ({}, {} at {})", d.name, d.model, d.task, d.site))
             .collect(),
-        t1_ms: relay.t1.delay_ms,
-        t2_ms: relay.t2.delay_ms,
+        plants: dep
+            .plants
+            .iter()
+            .map(|p| format!("{} ({} at {})", p.name, p.model, p.site))
+            .collect(),
+        links: dep
+            .links
+            .iter()
+            .map(|l| {
+                format!(
+                    "{} ({} → {}, {} ms)",
+                    l.name,
+                    l.from,
+                    l.to,
+                    dep.link_delay_ms(&l.name)
+                )
+            })
+            .collect(),
+        t1_ms: dep.link_delay_ms("t1"),
+        t2_ms: dep.link_delay_ms("t2"),
         stability,
     })
 }
@@ -93,13 +134,14 @@ pub fn check(path: Option<&Path>) -> Result<CheckReport, String> {
 /// Human-readable report.
 pub fn render(r: &CheckReport) -> String {
     let mut s = format!(
-        "deployment {}: valid\n  law {} with profile {}\n  devices: {}\n  relay: T1 = {} ms, T2 = {} ms\n",
+        "deployment {}: valid\n  law {} with profile {}\n  sites: {}\n  devices: {}\n  plants: {}\n  links: {}\n",
         r.deployment,
         r.law,
         r.profile,
+        r.sites.join(", "),
         r.devices.join(", "),
-        r.t1_ms,
-        r.t2_ms
+        r.plants.join(", "),
+        r.links.join(", ")
     );
     if let Some(st) = &r.stability {
         s.push('\n');

@@ -46,24 +46,21 @@ pub fn parse_ms(s: &str) -> Result<f64, String> {
     Ok(v * scale)
 }
 
-/// `tandem relay set`: changes one relay direction at runtime; returns the relay's answer.
+/// `tandem relay set`: changes one relay hop (a `[[link]]`, by name) at runtime; returns the
+/// relay's answer (it refuses a name it does not serve, listing the ones it does).
 pub fn relay_set(
     deployment: &str,
-    direction: &str,
+    link: &str,
     delay_ms: Option<f64>,
     jitter_ms: Option<f64>,
     loss: Option<f64>,
 ) -> Result<String, String> {
     use tandem_ipc::RelaySet;
-    let dir = match direction {
-        "t1" => 1,
-        "t2" => 2,
-        d => {
-            return Err(format!(
-                "--direction {d:?}: t1 (operator→robot) or t2 (robot→operator)"
-            ))
-        }
-    };
+    if !tandem_ipc::names::is_component_name(link) {
+        return Err(format!(
+            "--link {link:?}: a link name (1–31 characters of [a-z0-9_-])"
+        ));
+    }
     let ports = Ports::open(deployment, &format!("tandem-cli-{}", std::process::id()))
         .map_err(|e| e.to_string())?;
     let client = ports
@@ -74,7 +71,7 @@ pub fn relay_set(
         .map_err(|e| format!("relay control client: {e:?}"))?;
     let mut r = RelaySet::zeroed();
     r.header = Header::valid(1, tandem_runtime::clock::monotonic_ns(), source::CLI);
-    r.direction = dir;
+    tandem_ipc::write_name(&mut r.link, link);
     r.delay_ms = delay_ms.unwrap_or(f64::NAN);
     r.jitter_ms = jitter_ms.unwrap_or(f64::NAN);
     r.loss = loss.unwrap_or(f64::NAN);

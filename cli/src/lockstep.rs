@@ -33,24 +33,50 @@ pub struct LockstepReport {
     pub error: Option<String>,
 }
 
+/// One process `up` starts for a deployment: its name (the lockstep participant and the
+/// summary's label), its binary, and its arguments after `--config FILE`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Planned {
+    pub name: String,
+    pub bin: &'static str,
+    pub args: Vec<String>,
+}
+
+/// Every process of a deployment in start order, as its topology names them: each plant, each
+/// device's shim, the relay (when there are links), then the sites, those commanding a plant
+/// first (in a two-site file: `tandemd-remote`, then `tandemd-local`).
+pub fn plan(dep: &DeploymentConfig) -> Vec<Planned> {
+    let mut p = Vec::new();
+    let one = |name: String, bin, args: &[&str]| Planned {
+        name,
+        bin,
+        args: args.iter().map(|a| a.to_string()).collect(),
+    };
+    for pl in &dep.plants {
+        p.push(one(dep.plant_process_name(&pl.name), "tandem-plant", &["--plant", &pl.name]));
+    }
+    for d in &dep.devices {
+        p.push(one(format!("tandem-shim-{}", d.name), "tandem-shim", &["--device", &d.name]));
+    }
+    if !dep.links.is_empty() {
+        p.push(one("tandem-relay".into(), "tandem-relay", &[]));
+    }
+    let mut sites: Vec<_> = dep.sites.iter().collect();
+    sites.sort_by_key(|s| dep.plants_at(&s.name).next().is_none());
+    for s in sites {
+        p.push(one(format!("tandemd-{}", s.name), "tandemd", &["--site", &s.name]));
+    }
+    p
+}
+
 /// The processes `up` starts that follow the stepped clock, in start order: the recorder (when
-/// recording; it runs last in each tick), the plant, the shims, the relay, the sites (no operator
-/// site without devices).
+/// recording; it runs last in each tick), then [`plan`].
 pub fn participants(dep: &DeploymentConfig, recording: bool) -> Vec<String> {
     let mut p = Vec::new();
     if recording {
         p.push("tandem-record".to_owned());
     }
-    p.push("tandem-plant".to_owned());
-    p.extend(
-        dep.devices
-            .iter()
-            .map(|d| format!("tandem-shim-{}", d.name)),
-    );
-    p.extend(["tandem-relay", "tandemd-remote"].map(String::from));
-    if !dep.devices.is_empty() {
-        p.push("tandemd-local".to_owned());
-    }
+    p.extend(plan(dep).into_iter().map(|x| x.name));
     p
 }
 

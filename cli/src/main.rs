@@ -149,13 +149,14 @@ enum Cmd {
 
 #[derive(Subcommand)]
 enum RelayCmd {
-    /// Set delay, jitter or loss of one direction (applies from the next sample).
+    /// Set delay, jitter or loss of one link (applies from the next sample).
     Set {
         #[arg(long, default_value = "door-opening-delay")]
         deployment: String,
-        /// t1 (operator→robot) or t2 (robot→operator).
-        #[arg(long)]
-        direction: String,
+        /// The link's name (`[[link]] name`; t1 operator→robot, t2 robot→operator in a two-site
+        /// file). `--direction` is the earlier spelling.
+        #[arg(long, alias = "direction")]
+        link: String,
         /// Constant delay, e.g. 80ms.
         #[arg(long)]
         delay: Option<String>,
@@ -385,7 +386,7 @@ fn run(cli: Cli) -> Result<bool, String> {
             cmd:
                 RelayCmd::Set {
                     deployment,
-                    direction,
+                    link,
                     delay,
                     jitter,
                     loss,
@@ -393,7 +394,7 @@ fn run(cli: Cli) -> Result<bool, String> {
         } => {
             let delay = delay.as_deref().map(control::parse_ms).transpose()?;
             let jitter = jitter.as_deref().map(control::parse_ms).transpose()?;
-            let msg = control::relay_set(&deployment, &direction, delay, jitter, loss)?;
+            let msg = control::relay_set(&deployment, &link, delay, jitter, loss)?;
             println!("relay of {deployment}: {msg}");
             Ok(true)
         }

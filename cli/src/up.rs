@@ -62,12 +62,24 @@ pub struct DirectionReport {
     pub delivered: u64,
 }
 
+/// One link's delay figures.
+#[derive(Debug, Clone, Serialize)]
+pub struct LinkReport {
+    pub name: String,
+    pub from: String,
+    pub to: String,
+    pub delay: Option<DirectionReport>,
+}
+
 /// What `tandem up` prints.
 #[derive(Debug, Clone, Serialize)]
 pub struct UpReport {
     pub deployment: String,
     pub duration_s: f64,
     pub processes: Vec<ProcessReport>,
+    /// Every link's configured and measured delay, in file order.
+    pub links: Vec<LinkReport>,
+    /// Links `t1` / `t2` (the two-site layout), for the soak's accuracy figures.
     pub relay_t1: Option<DirectionReport>,
     pub relay_t2: Option<DirectionReport>,
     /// iceoryx2 files of this deployment still present after every process exited.
@@ -371,6 +383,16 @@ pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
     Ok(UpReport {
         deployment: dep.name.clone(),
         duration_s: elapsed,
+        links: dep
+            .links
+            .iter()
+            .map(|l| LinkReport {
+                name: l.name.clone(),
+                from: l.from.clone(),
+                to: l.to.clone(),
+                delay: direction(relay, &l.name),
+            })
+            .collect(),
         relay_t1: direction(relay, "t1"),
         relay_t2: direction(relay, "t2"),
         processes: summaries,
@@ -397,40 +419,10 @@ fn run_processes(
             start_recorder(procs, bins, cfg, out, split_s)?;
             joined(procs, stepped)?;
         }
-        procs.push(spawn(
-            &bins.join("tandem-plant"),
-            "tandem-plant",
-            &["--config", cfg],
-        )?);
-        joined(procs, stepped)?;
-        for d in &dep.devices {
-            let name = format!("tandem-shim-{}", d.name);
-            procs.push(spawn(
-                &bins.join("tandem-shim"),
-                &name,
-                &["--config", cfg, "--device", &d.name],
-            )?);
-            joined(procs, stepped)?;
-        }
-        procs.push(spawn(
-            &bins.join("tandem-relay"),
-            "tandem-relay",
-            &["--config", cfg],
-        )?);
-        joined(procs, stepped)?;
-        procs.push(spawn(
-            &bins.join("tandemd"),
-            "tandemd-remote",
-            &["--config", cfg, "--site", "remote"],
-        )?);
-        joined(procs, stepped)?;
-        // no devices (the trajectory-tracking scenarios): no operator site
-        if !dep.devices.is_empty() {
-            procs.push(spawn(
-                &bins.join("tandemd"),
-                "tandemd-local",
-                &["--config", cfg, "--site", "local"],
-            )?);
+        for x in crate::lockstep::plan(dep) {
+            let mut args = vec!["--config", cfg];
+            args.extend(x.args.iter().map(String::as_str));
+            procs.push(spawn(&bins.join(x.bin), &x.name, &args)?);
             joined(procs, stepped)?;
         }
         Ok(())
@@ -615,12 +607,12 @@ pub fn render(r: &UpReport) -> String {
             }
         }
     }
-    for (name, d) in [("T1", &r.relay_t1), ("T2", &r.relay_t2)] {
-        if let Some(d) = d {
+    for l in &r.links {
+        if let Some(d) = &l.delay {
             let _ = writeln!(
                 s,
-                "relay {name}: configured {:.1} ms, measured p50 {:.1} ms, p99 {:.1} ms, {} delivered",
-                d.configured_ms, d.measured_p50_ms, d.measured_p99_ms, d.delivered
+                "link {} ({} → {}): configured {:.1} ms, measured p50 {:.1} ms, p99 {:.1} ms, {} delivered",
+                l.name, l.from, l.to, d.configured_ms, d.measured_p50_ms, d.measured_p99_ms, d.delivered
             );
         }
     }
