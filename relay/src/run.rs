@@ -1,36 +1,35 @@
-//! The relay process: for each direction, subscribe to what the sending site publishes
-//! (`teleop/tN/tx`), hold every sample in its [`Link`] and publish it unchanged (original header:
-//! sequence number and sender's stamp) on `teleop/tN/rx` when it is due, so receivers measure the
+//! The relay process: for each link of the deployment, subscribe to what the sending site
+//! publishes (`teleop/<link>/tx`), hold every sample in its [`Link`] and publish it unchanged
+//! (original header: sequence number and sender's stamp) on `teleop/<link>/rx` when it is due, so receivers measure the
 //! real delay. The loop runs at the deployment rate on the runtime's pacer; a sample is released
 //! on the first cycle at or after its release time.
 
-use crate::impair::{Delivered, Direction, Link, RelayConfig};
+use crate::impair::{Delivered, Link, RelayConfig};
 use crate::{Corruptible, DelayHistogram};
-use tandem_ipc::names::{Direction as WireDir, LinkEnd};
-use tandem_ipc::{flags, OperatorPacket, RobotPacket};
+use tandem_ipc::names::LinkEnd;
+use tandem_ipc::{flags, TaskPacket};
 use tandem_runtime::ports::{drain, publish, ChannelKind, Ports, Pub, Sub};
 
-macro_rules! corruptible {
-    ($($t:ty),*) => {$(
-        impl Corruptible for $t {
-            /// Flags the sample CORRUPT and flips bits of one position value, as a damaged frame
-            /// whose checksum failed would be marked by a real link layer.
-            fn corrupt(&mut self, bits: u64) {
-                self.header.flags |= flags::CORRUPT;
-                let ch = (bits as usize) % self.channels.len();
-                let i = ((bits >> 8) as usize) % self.channels[ch].x.len();
-                let v = self.channels[ch].x[i].to_bits() ^ (bits | 1);
-                self.channels[ch].x[i] = f64::from_bits(v);
-            }
-        }
-    )*};
+impl Corruptible for TaskPacket {
+    /// Flags the sample CORRUPT and flips bits of one position value, as a damaged frame whose
+    /// checksum failed would be marked by a real link layer.
+    fn corrupt(&mut self, bits: u64) {
+        self.header.flags |= flags::CORRUPT;
+        let ch = (bits as usize) % self.channels.len();
+        let i = ((bits >> 8) as usize) % self.channels[ch].x.len();
+        let v = self.channels[ch].x[i].to_bits() ^ (bits | 1);
+        self.channels[ch].x[i] = f64::from_bits(v);
+    }
 }
-corruptible!(OperatorPacket, RobotPacket);
 
-/// One relayed direction: ports, link and the measured end-to-end delay (release − sender stamp).
-pub struct Hop<T: Copy + Corruptible + core::fmt::Debug + iceoryx2::prelude::ZeroCopySend + 'static>
+/// One relayed link: ports, link model and the measured end-to-end delay (release − sender
+/// stamp).
+pub struct Hop<T = TaskPacket>
+where
+    T: Copy + Corruptible + core::fmt::Debug + iceoryx2::prelude::ZeroCopySend + 'static,
 {
-    pub direction: Direction,
+    /// The link's name (`[[link]] name`).
+    pub name: String,
     pub link: Link<T>,
     rx_from_site: Sub<T>,
     tx_to_site: Pub<T>,
@@ -47,12 +46,7 @@ pub struct Hop<T: Copy + Corruptible + core::fmt::Debug + iceoryx2::prelude::Zer
 pub trait Stamped {
     fn stamp_ns(&self) -> u64;
 }
-impl Stamped for OperatorPacket {
-    fn stamp_ns(&self) -> u64 {
-        self.header.stamp_ns
-    }
-}
-impl Stamped for RobotPacket {
+impl Stamped for TaskPacket {
     fn stamp_ns(&self) -> u64 {
         self.header.stamp_ns
     }
@@ -62,24 +56,21 @@ impl<T> Hop<T>
 where
     T: Copy + Corruptible + Stamped + core::fmt::Debug + iceoryx2::prelude::ZeroCopySend + 'static,
 {
-    /// Opens the ports of one direction and builds its link.
+    /// Opens the ports of link `index` of `cfg` (`teleop/<name>/tx` in, `teleop/<name>/rx` out)
+    /// and builds its link model.
     pub fn open(
         ports: &Ports,
         cfg: &RelayConfig,
-        direction: Direction,
+        index: usize,
         rate_hz: f64,
     ) -> Result<Self, String> {
-        let wire = match direction {
-            Direction::T1 => WireDir::OperatorToRobot,
-            Direction::T2 => WireDir::RobotToOperator,
-        };
+        let name = cfg.links[index].name.clone();
         let n = &ports.names;
-        let tx = n.teleop(wire, LinkEnd::Tx).map_err(|e| e.to_string())?;
-        let rx = n.teleop(wire, LinkEnd::Rx).map_err(|e| e.to_string())?;
-        let link = Link::new(cfg.direction(direction), rate_hz, cfg.link_seed(direction))
-            .map_err(|e| e.with_scope(direction.scope()).to_string())?;
+        let tx = n.link(&name, LinkEnd::Tx).map_err(|e| e.to_string())?;
+        let rx = n.link(&name, LinkEnd::Rx).map_err(|e| e.to_string())?;
+        let link = cfg.build_link(index, rate_hz).map_err(|e| e.to_string())?;
         Ok(Self {
-            direction,
+            name,
             link,
             rx_from_site: ports
                 .subscriber::<T>(&tx, ChannelKind::Stream)

@@ -1,18 +1,43 @@
-//! Configuration: TOML schema, defaults, and validation errors that name the field.
+//! Configuration: TOML schema (one hop per `[[link]]`, earlier `[relay.t1]`/`[relay.t2]` files
+//! migrated), defaults, seeds, and validation errors that name the link and the field.
 
 mod common;
 
 use common::{MS, S};
 use proptest::prelude::*;
 use tandem_relay::{
-    Direction, DirectionConfig, Distribution, JitterConfig, Link, LossConfig, ProbabilityConfig,
-    ProfileConfig, PushOutcome, RelayConfig,
+    DirectionConfig, Distribution, JitterConfig, Link, LinkImpairments, LossConfig,
+    ProbabilityConfig, ProfileConfig, PushOutcome, RelayConfig,
 };
 
-const EXAMPLE: &str = r#"
-[deployment]
-name = "lab"
+/// A deployment file of the earlier two-site layout (one device, so sites `local` and `remote`
+/// and links `t1`, `t2`) with `relay` appended.
+fn legacy(relay: &str) -> String {
+    format!(
+        "name = \"lab\"\n[[device]]\nname = \"phantom\"\nmodel = \"phantom\"\ntask = \"primary\"\n{relay}\n"
+    )
+}
 
+/// A deployment file with `[[site]]` entries a, b, c and `links` appended.
+fn v2(links: &str) -> String {
+    format!(
+        "name = \"lab\"\n\
+         [[site]]\nname = \"a\"\nrole = \"operator\"\n\
+         [[site]]\nname = \"b\"\nrole = \"robot\"\n\
+         [[site]]\nname = \"c\"\nrole = \"robot\"\n{links}\n"
+    )
+}
+
+/// The earlier relay's per-direction seed derivation, pinned: files of the earlier layout must
+/// keep drawing the same streams.
+fn old_seed(seed: u64, salt: u64) -> u64 {
+    let mut x = (seed ^ salt).wrapping_add(0x9E37_79B9_7F4A_7C15);
+    x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    x ^ (x >> 31)
+}
+
+const EXAMPLE: &str = r#"
 [relay]
 seed = 42
 
@@ -51,12 +76,15 @@ p = 0.02
 
 #[test]
 fn example_parses_and_validates() {
-    let c = RelayConfig::from_toml_str(EXAMPLE).unwrap();
+    let c = RelayConfig::from_toml_str(&legacy(EXAMPLE)).unwrap();
     c.validate().unwrap();
     assert_eq!(c.seed, 42);
-    assert_eq!(c.t1.delay_ms, 50.0);
+    assert_eq!(c.names(), ["t1", "t2"]);
+    let t1 = c.get("t1").unwrap();
+    let t2 = c.get("t2").unwrap();
+    assert_eq!(t1.delay_ms, 50.0);
     assert_eq!(
-        c.t1.jitter,
+        t1.jitter,
         Some(JitterConfig {
             ms: 5.0,
             distribution: Distribution::Normal,
@@ -64,7 +92,7 @@ fn example_parses_and_validates() {
         })
     );
     assert_eq!(
-        c.t1.loss,
+        t1.loss,
         Some(LossConfig::GilbertElliott {
             p_good_to_bad: 0.01,
             p_bad_to_good: 0.3,
@@ -72,20 +100,167 @@ fn example_parses_and_validates() {
             loss_in_bad: 1.0
         })
     );
-    assert_eq!(c.t1.reorder, Some(ProbabilityConfig { probability: 0.01 }));
+    assert_eq!(t1.reorder, Some(ProbabilityConfig { probability: 0.01 }));
     assert_eq!(
-        c.t2.profile,
+        t2.profile,
         Some(ProfileConfig::Step {
             at_s: 10.0,
             to_ms: 120.0
         })
     );
-    assert_eq!(c.t2.loss, Some(LossConfig::Bernoulli { p: 0.02 }));
-    let l1: Link<S> = c.link(Direction::T1, 1000.0).unwrap();
-    let l2: Link<S> = c.link(Direction::T2, 1000.0).unwrap();
+    assert_eq!(t2.loss, Some(LossConfig::Bernoulli { p: 0.02 }));
+    let l1: Link<S> = c.build_link(0, 1000.0).unwrap();
+    let l2: Link<S> = c.build_link(1, 1000.0).unwrap();
     assert!(l1.capacity() >= 500);
     assert!(l2.capacity() >= 1000, "default headroom 1000 ms");
-    assert_ne!(c.link_seed(Direction::T1), c.link_seed(Direction::T2));
+    assert_ne!(c.link_seed("t1"), c.link_seed("t2"));
+    // an earlier file draws exactly the streams it drew before links were data
+    assert_eq!(c.link_seed("t1"), old_seed(42, 0x7431_7431_7431_7431));
+    assert_eq!(c.link_seed("t2"), old_seed(42, 0x7432_7432_7432_7432));
+}
+
+/// The same hops written as `[[link]]` entries give the same configuration (and seeds).
+#[test]
+fn links_as_data_match_the_earlier_layout() {
+    let text = EXAMPLE
+        .replace(
+            "[relay.t1]",
+            "[[link]]\nname = \"t1\"\nfrom = \"a\"\nto = \"b\"",
+        )
+        .replace(
+            "[relay.t2]",
+            "[[link]]\nname = \"t2\"\nfrom = \"b\"\nto = \"a\"",
+        )
+        .replace("[relay.t1.", "[link.")
+        .replace("[relay.t2.", "[link.");
+    let c = RelayConfig::from_toml_str(&v2(&text)).unwrap();
+    let old = RelayConfig::from_toml_str(&legacy(EXAMPLE)).unwrap();
+    assert_eq!(c, old);
+}
+
+#[test]
+fn three_links_give_three_hops_with_their_own_delays_and_seeds() {
+    let c = RelayConfig::from_toml_str(&v2(r#"
+[relay]
+seed = 7
+[[link]]
+name = "ab"
+from = "a"
+to = "b"
+delay_ms = 20.0
+[[link]]
+name = "bc"
+from = "b"
+to = "c"
+delay_ms = 30.0
+jitter = { ms = 2.0 }
+[[link]]
+name = "ca"
+from = "c"
+to = "a"
+delay_ms = 40.0
+"#))
+    .unwrap();
+    assert_eq!(c.names(), ["ab", "bc", "ca"]);
+    let delays: Vec<_> = c.links.iter().map(|l| l.cfg.delay_ms).collect();
+    assert_eq!(delays, [20.0, 30.0, 40.0]);
+    assert_eq!(c.get("bc").unwrap().jitter.unwrap().ms, 2.0);
+    let seeds: Vec<_> = c.names().iter().map(|n| c.link_seed(n)).collect();
+    assert!(
+        seeds[0] != seeds[1] && seeds[1] != seeds[2] && seeds[0] != seeds[2],
+        "{seeds:x?}"
+    );
+    // seeds depend on the shared seed and the name only (not on the link's position)
+    assert_eq!(seeds[2], tandem_relay::link_seed(7, "ca"));
+    assert_ne!(seeds[2], tandem_relay::link_seed(8, "ca"));
+    // other names salt with FNV-1a (64-bit test vector of "a")
+    assert_eq!(tandem_relay::impair::link_salt("a"), 0xaf63_dc4c_8601_ec8c);
+    // each hop delays by its own link's delay
+    for (i, want) in [(0, 20), (1, 30), (2, 40)] {
+        let mut l: Link<S> = c.build_link(i, 1000.0).unwrap();
+        l.push(0, S::new(0));
+        let out = l.pop_due(u64::MAX).unwrap();
+        let ms = out.drawn_delay_ns as f64 * 1e-6;
+        assert!((ms - want as f64).abs() <= 2.0 * 4.0, "link {i}: {ms} ms");
+        if i != 1 {
+            assert_eq!(out.drawn_delay_ns, want * MS, "link {i}");
+        }
+    }
+    // the same impairments on two names draw different jitter
+    let same = v2(r#"
+[[link]]
+name = "ab"
+from = "a"
+to = "b"
+jitter = { ms = 5.0 }
+[[link]]
+name = "ba"
+from = "b"
+to = "a"
+jitter = { ms = 5.0 }
+"#);
+    let c = RelayConfig::from_toml_str(&same).unwrap();
+    let draws = |i| {
+        let mut l: Link<S> = c.build_link(i, 1000.0).unwrap();
+        (0..20u64)
+            .map(|k| match l.push(k * MS, S::new(k)) {
+                PushOutcome::Queued { release_ns, .. } => release_ns,
+                o => panic!("{o:?}"),
+            })
+            .collect::<Vec<_>>()
+    };
+    assert_ne!(draws(0), draws(1));
+}
+
+#[test]
+fn a_bad_impairment_names_the_link_and_the_field() {
+    let link = |extra: &str| {
+        v2(&format!(
+            "[[link]]\nname = \"ab\"\nfrom = \"a\"\nto = \"b\"\n\
+             [[link]]\nname = \"bc\"\nfrom = \"b\"\nto = \"c\"\n{extra}\n"
+        ))
+    };
+    for (extra, field, text) in [
+        (
+            "jitter = { ms = 5.0, correlation = 1.5 }",
+            "link[1].jitter.correlation",
+            "link bc: jitter.correlation = 1.5 is not allowed",
+        ),
+        (
+            "delay_ms = -3.0",
+            "link[1].delay_ms",
+            "link bc: delay_ms = -3",
+        ),
+        (
+            "delai_ms = 3.0",
+            "link[1].delai_ms",
+            "link bc: delai_ms: unknown field",
+        ),
+        (
+            "jitter = { ms = 1.0, corelation = 0.5 }",
+            "link[1].jitter",
+            "link bc: jitter: unknown field `corelation`",
+        ),
+        (
+            "loss = { model = \"gilbert\", p = 0.1 }",
+            "link[1].loss",
+            "link bc: loss: unknown variant `gilbert`",
+        ),
+        (
+            "delay_ms = \"5\"",
+            "link[1].delay_ms",
+            "link bc: delay_ms: invalid type",
+        ),
+    ] {
+        let e = RelayConfig::from_toml_str(&link(extra)).unwrap_err();
+        assert_eq!(e.field(), field, "{e}");
+        assert_eq!(e.link_name(), Some("bc"), "{e}");
+        assert!(e.to_string().starts_with(text), "{e}");
+    }
+    // the [relay] table itself
+    let e = RelayConfig::from_toml_str(&link("[relay]\nsed = 1")).unwrap_err();
+    assert_eq!(e.field(), "relay", "{e}");
+    assert!(e.to_string().contains("sed"), "{e}");
 }
 
 #[test]
@@ -116,27 +291,35 @@ fn other_profiles_parse() {
             },
         ),
     ] {
-        let doc = format!("[relay.t1.profile]\n{text}\n");
+        let doc = legacy(&format!("[relay.t1.profile]\n{text}\n"));
         let c = RelayConfig::from_toml_str(&doc).unwrap();
-        assert_eq!(c.t1.profile, Some(want));
+        assert_eq!(c.get("t1").unwrap().profile, Some(want));
     }
-    let mut c = RelayConfig::from_toml_str(
-        "[relay.t2.profile]\nkind = \"trace\"\npath = \"traces/d.csv\"\n",
-    )
-    .unwrap();
+    // relative trace paths resolve per link
+    let mut c =
+        RelayConfig::from_toml_str(&v2("[[link]]\nname = \"ab\"\nfrom = \"a\"\nto = \"b\"\n\
+         profile = { kind = \"trace\", path = \"traces/ab.csv\" }\n\
+         [[link]]\nname = \"bc\"\nfrom = \"b\"\nto = \"c\"\n\
+         profile = { kind = \"trace\", path = \"/abs/bc.csv\" }\n"))
+        .unwrap();
     c.resolve_paths(std::path::Path::new("/etc/tandem"));
     assert_eq!(
-        c.t2.trace_path(),
-        Some(std::path::Path::new("/etc/tandem/traces/d.csv"))
+        c.get("ab").unwrap().trace_path(),
+        Some(std::path::Path::new("/etc/tandem/traces/ab.csv"))
+    );
+    assert_eq!(
+        c.get("bc").unwrap().trace_path(),
+        Some(std::path::Path::new("/abs/bc.csv"))
     );
 }
 
 #[test]
 fn default_is_transparent() {
-    let c = RelayConfig::from_toml_str("").unwrap();
-    assert_eq!(c, RelayConfig::default());
+    let c = RelayConfig::from_toml_str(&legacy("")).unwrap();
+    assert_eq!(c.names(), ["t1", "t2"]);
+    assert!(c.links.iter().all(|l| l.cfg == DirectionConfig::default()));
     c.validate().unwrap();
-    let mut l: Link<S> = Link::new(&c.t1, 1000.0, 0).unwrap();
+    let mut l: Link<S> = Link::new(&c.links[0].cfg, 1000.0, 0).unwrap();
     assert!(matches!(
         l.push(5 * MS, S::new(0)),
         PushOutcome::Queued {
@@ -146,29 +329,52 @@ fn default_is_transparent() {
     ));
     let d = l.pop_due(5 * MS).unwrap();
     assert_eq!(d.sample, S::new(0));
+    // no links at all (an earlier file without devices): an idle relay
+    let c = RelayConfig::from_toml_str("name = \"lab\"\n").unwrap();
+    assert_eq!(c, RelayConfig::default());
 }
 
 #[test]
 fn unknown_fields_are_rejected() {
-    for doc in [
-        "[relay]\nsed = 1",
-        "[relay.t1]\ndelay = 5",
-        "[relay.t1.jitter]\nms = 1\ncorelation = 0.5",
-        "[relay.t1.loss]\nmodel = \"bernoulli\"\np = 0.1\nq = 0.2",
-        "[relay.t1.loss]\nmodel = \"gilbert\"\np = 0.1",
-        "[relay.t1.profile]\nkind = \"step\"\nat_s = 1\nto_ms = 2\nfrom_ms = 3",
-        "[relay.t1.reorder]\nprobability = 0.1\ngap = 5",
-        "[relay.t1.jitter]\nms = 1\ndistribution = \"gaussian\"",
+    for (doc, field) in [
+        ("[relay]\nsed = 1", "relay"),
+        ("[relay.t1]\ndelay = 5", "link[0].delay"),
+        (
+            "[relay.t1.jitter]\nms = 1\ncorelation = 0.5",
+            "link[0].jitter",
+        ),
+        (
+            "[relay.t1.loss]\nmodel = \"bernoulli\"\np = 0.1\nq = 0.2",
+            "link[0].loss",
+        ),
+        (
+            "[relay.t1.loss]\nmodel = \"gilbert\"\np = 0.1",
+            "link[0].loss",
+        ),
+        (
+            "[relay.t2.profile]\nkind = \"step\"\nat_s = 1\nto_ms = 2\nfrom_ms = 3",
+            "link[1].profile",
+        ),
+        (
+            "[relay.t1.reorder]\nprobability = 0.1\ngap = 5",
+            "link[0].reorder",
+        ),
+        (
+            "[relay.t1.jitter]\nms = 1\ndistribution = \"gaussian\"",
+            "link[0].jitter",
+        ),
     ] {
-        let e = RelayConfig::from_toml_str(doc);
-        assert!(e.is_err(), "accepted: {doc}");
+        match RelayConfig::from_toml_str(&legacy(doc)) {
+            Ok(_) => panic!("accepted: {doc}"),
+            Err(e) => assert_eq!(e.field(), field, "{doc}: {e}"),
+        }
     }
 }
 
 #[test]
 fn errors_name_field_value_and_allowed() {
-    let mut c = RelayConfig::default();
-    c.t2.jitter = Some(JitterConfig {
+    let mut c = RelayConfig::from_toml_str(&legacy("")).unwrap();
+    c.links[1].cfg.jitter = Some(JitterConfig {
         ms: 2.0,
         distribution: Distribution::Uniform,
         correlation: 1.5,
@@ -176,10 +382,11 @@ fn errors_name_field_value_and_allowed() {
     let e = c.validate().unwrap_err();
     let msg = e.to_string();
     assert!(
-        msg.starts_with("relay.t2.jitter.correlation = 1.5"),
+        msg.starts_with("link t2: jitter.correlation = 1.5"),
         "{msg}"
     );
     assert!(msg.contains("[0, 1]"), "{msg}");
+    assert_eq!(e.field(), "link[1].jitter.correlation");
 
     let mut d = DirectionConfig {
         delay_ms: 10.0,
@@ -205,13 +412,16 @@ fn errors_name_field_value_and_allowed() {
     });
     assert_eq!(d.validate().unwrap_err().field(), "profile.t1_s");
     let e = RelayConfig {
-        t1: d,
+        links: vec![LinkImpairments {
+            name: "t1".into(),
+            cfg: d,
+        }],
         ..Default::default()
     }
-    .link::<S>(Direction::T1, 1000.0)
+    .build_link::<S>(0, 1000.0)
     .unwrap_err();
     assert!(
-        e.to_string().starts_with("relay.t1.profile.t1_s = 1"),
+        e.to_string().starts_with("link t1: profile.t1_s = 1"),
         "{e}"
     );
 }

@@ -25,38 +25,38 @@ pub const MAX_PROFILE_TIME_S: f64 = 1.0e7;
 /// Jitter draws are clipped to ±`JITTER_CLIP` × `jitter.ms` (as netem's distribution tables).
 pub const JITTER_CLIP: f64 = 4.0;
 
-/// Which inter-site direction a link models.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Direction {
-    /// Operator site → robot site.
-    T1,
-    /// Robot site → operator site.
-    T2,
-}
-
-impl Direction {
-    /// Config path of this direction (`relay.t1` / `relay.t2`), used to scope errors.
-    pub const fn scope(self) -> &'static str {
-        match self {
-            Direction::T1 => "relay.t1",
-            Direction::T2 => "relay.t2",
-        }
-    }
-}
-
-/// The `[relay]` table: both directions and the seed of every random draw.
-#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+/// The `[relay]` table as written: the settings every hop shares. The hops themselves are the
+/// deployment's `[[link]]` entries (see [`RelayConfig::from_deployment`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct RelayConfig {
-    /// Seed of every random draw; each direction derives its own streams from it.
+pub struct RelaySettings {
+    /// Seed of every random draw; each link derives its own streams from it
+    /// (see [`link_seed`]).
     pub seed: u64,
-    /// Operator → robot.
-    pub t1: DirectionConfig,
-    /// Robot → operator.
-    pub t2: DirectionConfig,
 }
 
-/// Impairments of one direction. `Default` is a transparent link (0 delay, no impairment).
+/// What the relay runs: the shared seed and one entry per `[[link]]` of the deployment, in file
+/// order.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RelayConfig {
+    /// Seed of every random draw; each link derives its own streams from it.
+    pub seed: u64,
+    /// One hop per link, in file order.
+    pub links: Vec<LinkImpairments>,
+}
+
+/// One hop: the link's name (`[[link]] name`, also its service name component) and its
+/// impairments (every key of the `[[link]]` entry other than `name`, `from` and `to`).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct LinkImpairments {
+    /// The link's name, e.g. `t1`.
+    pub name: String,
+    /// The hop's impairments.
+    pub cfg: DirectionConfig,
+}
+
+/// Impairments of one hop (one direction of one link). `Default` is a transparent link (0 delay,
+/// no impairment).
 #[derive(Debug, Clone, PartialEq, Default, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DirectionConfig {
@@ -84,7 +84,7 @@ pub struct DirectionConfig {
     pub max_delay_ms: Option<f64>,
 }
 
-/// `[relay.tN.jitter]`: random delay variation, netem-like.
+/// `jitter` (`[link.jitter]`, earlier `[relay.tN.jitter]`): random delay variation, netem-like.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct JitterConfig {
@@ -114,8 +114,9 @@ pub enum Distribution {
     Paretonormal,
 }
 
-/// `[relay.tN.profile]`: time-varying base delay; time 0 is the first sample after construction
-/// or after a reconfiguration that changes the profile (or `Link::set_epoch`).
+/// `profile` (`[link.profile]`, earlier `[relay.tN.profile]`): time-varying base delay; time 0
+/// is the first sample after construction or after a reconfiguration that changes the profile
+/// (or `Link::set_epoch`).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
 pub enum ProfileConfig {
@@ -157,7 +158,7 @@ pub enum ProfileConfig {
     },
 }
 
-/// `[relay.tN.loss]`: loss model.
+/// `loss` (`[link.loss]`, earlier `[relay.tN.loss]`): loss model.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(tag = "model", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum LossConfig {
@@ -218,9 +219,10 @@ impl fmt::Display for FieldValue {
 pub enum ConfigError {
     /// A field's value is outside what is allowed.
     Invalid {
-        /// Config path of the direction (`relay.t1`), empty if unknown.
+        /// Config path the field is inside, empty if none (the relay names the link around it,
+        /// see [`RelayConfigError`]).
         scope: &'static str,
-        /// Field path inside the direction (`jitter.correlation`).
+        /// Field path inside the hop's impairments (`jitter.correlation`).
         field: &'static str,
         /// The refused value.
         value: FieldValue,
@@ -229,7 +231,7 @@ pub enum ConfigError {
     },
     /// The preallocated queue of a running link cannot hold the requested delay.
     Capacity {
-        /// Config path of the direction, empty if unknown.
+        /// Config path the field is inside, empty if none.
         scope: &'static str,
         /// Largest delay the new configuration can produce, ms.
         needed_ms: f64,
@@ -242,12 +244,12 @@ pub enum ConfigError {
     },
     /// A trace profile other than the one loaded at construction was requested at runtime.
     TraceNotLoaded {
-        /// Config path of the direction, empty if unknown.
+        /// Config path the field is inside, empty if none.
         scope: &'static str,
     },
     /// A delay trace file could not be read or parsed.
     Trace {
-        /// Config path of the direction, empty if unknown.
+        /// Config path the field is inside, empty if none.
         scope: &'static str,
         /// The file.
         path: PathBuf,
@@ -267,7 +269,7 @@ impl ConfigError {
         }
     }
 
-    /// The same error, scoped to a direction's config path (e.g. `relay.t1`).
+    /// The same error, scoped to a config path (prefixed to the field in the message).
     pub fn with_scope(mut self, new_scope: &'static str) -> Self {
         match &mut self {
             ConfigError::Invalid { scope, .. }
@@ -278,7 +280,7 @@ impl ConfigError {
         self
     }
 
-    /// Field path inside the direction that the error is about.
+    /// Field path inside the hop's impairments that the error is about.
     pub fn field(&self) -> &'static str {
         match self {
             ConfigError::Invalid { field, .. } => field,
@@ -381,8 +383,8 @@ fn check_time(field: &'static str, v: f64) -> Result<(), ConfigError> {
 }
 
 impl DirectionConfig {
-    /// Checks every field's range; the error names the field path (without the direction
-    /// scope, see [`RelayConfig::validate`]), the value and what is allowed.
+    /// Checks every field's range; the error names the field path (without the link,
+    /// see [`RelayConfig::validate`]), the value and what is allowed.
     ///
     /// A trace profile's file is checked when the link is built.
     pub fn validate(&self) -> Result<(), ConfigError> {
@@ -556,50 +558,222 @@ pub(crate) fn splitmix64(mut x: u64) -> u64 {
     x ^ (x >> 31)
 }
 
+/// Salt of the earlier relay's T1 (operator → robot) streams, kept for links named `t1`.
+pub const T1_SALT: u64 = 0x7431_7431_7431_7431;
+/// Salt of the earlier relay's T2 (robot → operator) streams, kept for links named `t2`.
+pub const T2_SALT: u64 = 0x7432_7432_7432_7432;
+
+/// The salt a link's seed is derived with: for `t1` and `t2` the salts of the earlier
+/// two-direction relay ([`T1_SALT`], [`T2_SALT`]), so a file written before `[[link]]` entries
+/// (migrated to links `t1` and `t2`) draws exactly the same random streams as before; for any
+/// other name the 64-bit FNV-1a hash of the name's UTF-8 bytes (offset basis
+/// `0xcbf2_9ce4_8422_2325`, prime `0x100_0000_01b3`). Link names are unique within a file, so
+/// links draw independent streams.
+pub fn link_salt(name: &str) -> u64 {
+    match name {
+        "t1" => T1_SALT,
+        "t2" => T2_SALT,
+        _ => name.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+            (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3)
+        }),
+    }
+}
+
+/// The seed of a link's random streams: `splitmix64(seed ^ link_salt(name))`.
+pub fn link_seed(seed: u64, name: &str) -> u64 {
+    splitmix64(seed ^ link_salt(name))
+}
+
+/// Why the relay's part of a deployment was refused. Every variant names where: the `[relay]`
+/// table, or the link (its name, and its index for [`RelayConfigError::field`]) and the field.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RelayConfigError {
+    /// The deployment file itself was refused (only from [`RelayConfig::from_toml_str`]).
+    Deployment(tandem_runtime::config::ConfigError),
+    /// The `[relay]` table could not be read (e.g. an unknown field).
+    Settings {
+        /// What the TOML reader said.
+        message: String,
+    },
+    /// A link's impairments could not be read (unknown field, wrong type).
+    Parse {
+        /// Index of the link in the file.
+        index: usize,
+        /// Name of the link.
+        link: String,
+        /// The top-level key of the entry that was refused, when it could be found.
+        key: Option<String>,
+        /// What the TOML reader said.
+        message: String,
+    },
+    /// A link's impairments are out of range, or its link could not be built.
+    Invalid {
+        /// Index of the link in the file.
+        index: usize,
+        /// Name of the link.
+        link: String,
+        /// The refused field, value and what is allowed.
+        error: Box<ConfigError>,
+    },
+}
+
+impl RelayConfigError {
+    /// A link's [`ConfigError`], scoped to the link.
+    pub fn invalid(index: usize, link: &str, error: ConfigError) -> Self {
+        RelayConfigError::Invalid {
+            index,
+            link: link.to_owned(),
+            error: Box::new(error),
+        }
+    }
+
+    /// Dotted path of the refused field: `link[0].jitter.ms`, `link[1].jitter` (an unknown key
+    /// inside the table), `relay`, or the deployment error's own field.
+    pub fn field(&self) -> String {
+        match self {
+            RelayConfigError::Deployment(e) => e.field.clone(),
+            RelayConfigError::Settings { .. } => "relay".into(),
+            RelayConfigError::Parse { index, key, .. } => match key {
+                Some(k) => format!("link[{index}].{k}"),
+                None => format!("link[{index}]"),
+            },
+            RelayConfigError::Invalid { index, error, .. } => {
+                format!("link[{index}].{}", error.field())
+            }
+        }
+    }
+
+    /// Name of the link the error is about, if it is about one.
+    pub fn link_name(&self) -> Option<&str> {
+        match self {
+            RelayConfigError::Parse { link, .. } | RelayConfigError::Invalid { link, .. } => {
+                Some(link)
+            }
+            _ => None,
+        }
+    }
+}
+
+impl fmt::Display for RelayConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            RelayConfigError::Deployment(e) => write!(f, "{e}"),
+            RelayConfigError::Settings { message } => write!(f, "relay: {message}"),
+            RelayConfigError::Parse {
+                link, key, message, ..
+            } => match key {
+                Some(k) => write!(f, "link {link}: {k}: {message}"),
+                None => write!(f, "link {link}: {message}"),
+            },
+            RelayConfigError::Invalid { link, error, .. } => write!(f, "link {link}: {error}"),
+        }
+    }
+}
+
+impl std::error::Error for RelayConfigError {}
+
+/// Reads one link's impairments (`deny_unknown_fields` throughout). On error, finds the entry's
+/// top-level key that is refused (each key alone, as every field has a default) so the error can
+/// name it.
+fn parse_link(
+    index: usize,
+    name: &str,
+    params: &toml::Table,
+) -> Result<DirectionConfig, RelayConfigError> {
+    let parse = |t: &toml::Table| toml::Value::Table(t.clone()).try_into::<DirectionConfig>();
+    parse(params).map_err(|e| {
+        let key = params.iter().find_map(|(k, v)| {
+            let one: toml::Table = [(k.clone(), v.clone())].into_iter().collect();
+            parse(&one).is_err().then(|| k.clone())
+        });
+        RelayConfigError::Parse {
+            index,
+            link: name.to_owned(),
+            key,
+            message: e.message().trim().to_owned(),
+        }
+    })
+}
+
 impl RelayConfig {
-    /// Parses the `[relay]` table of a TOML document (other top-level tables are ignored; a
-    /// missing `[relay]` table gives the default). Does not validate.
-    pub fn from_toml_str(text: &str) -> Result<Self, toml::de::Error> {
-        #[derive(Deserialize)]
-        struct Doc {
-            #[serde(default)]
-            relay: RelayConfig,
-        }
-        toml::from_str::<Doc>(text).map(|d| d.relay)
-    }
-
-    /// Validates both directions; errors are scoped (`relay.t1.jitter.ms`).
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        self.t1
-            .validate()
-            .map_err(|e| e.with_scope(Direction::T1.scope()))?;
-        self.t2
-            .validate()
-            .map_err(|e| e.with_scope(Direction::T2.scope()))
-    }
-
-    /// The configuration of one direction.
-    pub fn direction(&self, d: Direction) -> &DirectionConfig {
-        match d {
-            Direction::T1 => &self.t1,
-            Direction::T2 => &self.t2,
-        }
-    }
-
-    /// The seed of one direction's link, derived from [`RelayConfig::seed`] so the directions
-    /// draw independent streams.
-    pub fn link_seed(&self, d: Direction) -> u64 {
-        let salt = match d {
-            Direction::T1 => 0x7431_7431_7431_7431,
-            Direction::T2 => 0x7432_7432_7432_7432,
+    /// The relay's configuration of a deployment: the seed from `[relay]` and one hop per
+    /// `[[link]]` (in file order), each link's impairments read with unknown fields refused and
+    /// validated. Errors name the link and the field. Relative trace paths are kept as written
+    /// (see [`RelayConfig::resolve_paths`]).
+    pub fn from_deployment(
+        dep: &tandem_runtime::DeploymentConfig,
+    ) -> Result<Self, RelayConfigError> {
+        let settings: RelaySettings = if dep.relay.is_empty() {
+            RelaySettings::default()
+        } else {
+            toml::Value::Table(dep.relay.clone())
+                .try_into()
+                .map_err(|e: toml::de::Error| RelayConfigError::Settings {
+                    message: e.message().trim().to_owned(),
+                })?
         };
-        splitmix64(self.seed ^ salt)
+        let links = dep
+            .links
+            .iter()
+            .enumerate()
+            .map(|(i, l)| {
+                Ok(LinkImpairments {
+                    name: l.name.clone(),
+                    cfg: parse_link(i, &l.name, &l.params)?,
+                })
+            })
+            .collect::<Result<Vec<_>, RelayConfigError>>()?;
+        let cfg = RelayConfig {
+            seed: settings.seed,
+            links,
+        };
+        cfg.validate()?;
+        Ok(cfg)
     }
 
-    /// Makes relative trace paths relative to `base_dir` (usually the config file's directory).
+    /// Parses and validates a whole deployment file's text (see [`Self::from_deployment`]).
+    pub fn from_toml_str(text: &str) -> Result<Self, RelayConfigError> {
+        let dep = tandem_runtime::DeploymentConfig::from_toml(text)
+            .map_err(RelayConfigError::Deployment)?;
+        Self::from_deployment(&dep)
+    }
+
+    /// Validates every link; errors name the link (`link t1: jitter.ms = …`).
+    pub fn validate(&self) -> Result<(), RelayConfigError> {
+        for (i, l) in self.links.iter().enumerate() {
+            l.cfg
+                .validate()
+                .map_err(|e| RelayConfigError::invalid(i, &l.name, e))?;
+        }
+        Ok(())
+    }
+
+    /// Index of the link named `name`.
+    pub fn position(&self, name: &str) -> Option<usize> {
+        self.links.iter().position(|l| l.name == name)
+    }
+
+    /// The impairments of the link named `name`.
+    pub fn get(&self, name: &str) -> Option<&DirectionConfig> {
+        self.links.iter().find(|l| l.name == name).map(|l| &l.cfg)
+    }
+
+    /// The links' names, in file order.
+    pub fn names(&self) -> Vec<&str> {
+        self.links.iter().map(|l| l.name.as_str()).collect()
+    }
+
+    /// The seed of a link's random streams, derived from [`RelayConfig::seed`] and the link's
+    /// name (see [`link_salt`]: `t1`/`t2` keep the earlier relay's streams).
+    pub fn link_seed(&self, name: &str) -> u64 {
+        link_seed(self.seed, name)
+    }
+
+    /// Makes every link's relative trace path relative to `base_dir` (usually the config file's
+    /// directory).
     pub fn resolve_paths(&mut self, base_dir: &Path) {
-        for d in [&mut self.t1, &mut self.t2] {
-            if let Some(ProfileConfig::Trace { path, .. }) = &mut d.profile {
+        for l in &mut self.links {
+            if let Some(ProfileConfig::Trace { path, .. }) = &mut l.cfg.profile {
                 if path.is_relative() {
                     *path = base_dir.join(&*path);
                 }

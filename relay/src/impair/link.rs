@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use super::config::{ConfigError, Direction, DirectionConfig, FieldValue, RelayConfig};
+use super::config::{ConfigError, DirectionConfig, FieldValue, RelayConfig, RelayConfigError};
 use super::config::{MAX_DELAY_MS, MAX_INPUT_RATE_HZ};
 use super::jitter::{JitterParams, JitterState};
 use super::loss::LossModel;
@@ -522,18 +522,18 @@ impl<T: Copy + Corruptible> Link<T> {
 }
 
 impl RelayConfig {
-    /// Builds the link of one direction with its derived seed; errors are scoped to the
-    /// direction (`relay.t2.loss.p`).
-    pub fn link<T: Copy + Corruptible>(
+    /// Builds the link of hop `index` (file order) with its derived seed (see
+    /// [`RelayConfig::link_seed`]); errors name the link (`link t2: loss.p = …`).
+    ///
+    /// # Panics
+    /// If `index` is not a link of the configuration.
+    pub fn build_link<T: Copy + Corruptible>(
         &self,
-        direction: Direction,
+        index: usize,
         input_rate_hz: f64,
-    ) -> Result<Link<T>, ConfigError> {
-        Link::new(
-            self.direction(direction),
-            input_rate_hz,
-            self.link_seed(direction),
-        )
-        .map_err(|e| e.with_scope(direction.scope()))
+    ) -> Result<Link<T>, RelayConfigError> {
+        let l = &self.links[index];
+        Link::new(&l.cfg, input_rate_hz, self.link_seed(&l.name))
+            .map_err(|e| RelayConfigError::invalid(index, &l.name, e))
     }
 }

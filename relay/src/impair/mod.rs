@@ -1,7 +1,8 @@
-//! Impairments of one link direction: what `tandem-relay` does to a sample between the sites.
+//! Impairments of one relay hop: what `tandem-relay` does to a sample between two sites.
 //!
-//! A [`Link`] models one direction (T1 operator→robot or T2 robot→operator). The caller pushes each
-//! sample as it arrives together with its own clock's time (`now_ns`, monotonic nanoseconds, wall or
+//! A [`Link`] models one hop: one `[[link]]` of the deployment, from one site to another (in a
+//! two-site file, `t1` operator→robot and `t2` robot→operator). The caller pushes each sample as
+//! it arrives together with its own clock's time (`now_ns`, monotonic nanoseconds, wall or
 //! stepped) and pops whatever is due. Nothing here reads a clock, does I/O (except reading a trace
 //! file at construction), logs, or allocates after construction; every outcome is returned as a
 //! value or counted in [`LinkStats`].
@@ -29,35 +30,31 @@
 //!
 //! ```toml
 //! [relay]
-//! seed = 42                       # every random draw derives from this
+//! seed = 42                       # every random draw derives from this (per link: see below)
 //!
-//! [relay.t1]                      # operator → robot
+//! [[link]]                        # one hop; name, from and to are the topology's
+//! name = "t1"
+//! from = "local"
+//! to = "remote"
 //! delay_ms = 50.0                 # constant delay (default 0)
 //! rate_limit_ms = 0.0             # deliver at most one sample per N ms (0 = off)
 //! max_delay_ms = 1000.0           # queue headroom for runtime `set --delay` (default 1000)
+//! jitter = { ms = 5.0, distribution = "normal", correlation = 0.25 }
+//! #   ms: sigma (normal) / half-width (uniform), as netem
+//! #   distribution: uniform (default) | normal | pareto | paretonormal
+//! #   correlation: 0..1, lag-one correlation of successive draws
+//! loss = { model = "gilbert-elliott", p_good_to_bad = 0.01, p_bad_to_good = 0.3 }
+//! #   or { model = "bernoulli", p = 0.01 }; loss_in_good (default 0), loss_in_bad (default 1)
+//! duplicate = { probability = 0.001 }
+//! corrupt = { probability = 0.0001 }
+//! reorder = { probability = 0.01 } # off unless present: order-preserving by default
 //!
-//! [relay.t1.jitter]
-//! ms = 5.0                        # sigma (normal) / half-width (uniform), as netem
-//! distribution = "normal"         # uniform (default) | normal | pareto | paretonormal
-//! correlation = 0.25              # 0..1, lag-one correlation of successive draws
-//!
-//! [relay.t1.loss]
-//! model = "gilbert-elliott"       # or: model = "bernoulli", p = 0.01
-//! p_good_to_bad = 0.01
-//! p_bad_to_good = 0.3
-//! loss_in_good = 0.0              # default 0
-//! loss_in_bad = 1.0               # default 1
-//!
-//! [relay.t1.duplicate]
-//! probability = 0.001
-//! [relay.t1.corrupt]
-//! probability = 0.0001
-//! [relay.t1.reorder]              # off unless present: order-preserving by default
-//! probability = 0.01
-//!
-//! [relay.t2]                      # robot → operator
+//! [[link]]
+//! name = "t2"
+//! from = "remote"
+//! to = "local"
 //! delay_ms = 70.0
-//! [relay.t2.profile]              # time-varying base delay; time 0 = first sample
+//! [link.profile]                  # time-varying base delay of this link; time 0 = first sample
 //! kind = "step"                   # step: delay_ms before at_s, to_ms after
 //! at_s = 10.0
 //! to_ms = 120.0
@@ -65,6 +62,14 @@
 //! # kind = "sine",  mean_ms, amplitude_ms, period_s (delay_ms must be 0)
 //! # kind = "trace", path = "delays.csv", repeat = false (delay_ms must be 0)
 //! ```
+//!
+//! Every key of a `[[link]]` other than `name`, `from` and `to` is one of the hop's impairments
+//! ([`DirectionConfig`]; unknown keys are refused, the error names the link and the field). A file
+//! of the earlier layout (`[relay.t1]`, `[relay.t2]` tables of the same keys) is migrated by the
+//! runtime into links `t1` and `t2`. Each link's random streams are seeded with
+//! `splitmix64(seed ^ salt)`, where the salt of `t1`/`t2` is the earlier relay's (so earlier files
+//! draw the same streams) and that of any other name is the FNV-1a hash of the name (see
+//! [`link_salt`]). Relative trace paths are relative to the deployment file's directory.
 //!
 //! A trace file is either one delay in ms per line at the input sample rate, or CSV
 //! `time_s,delay_ms` (optional header) interpolated linearly; `#` starts a comment. See
@@ -109,9 +114,10 @@ pub mod stats;
 pub mod trace;
 
 pub use config::{
-    ConfigError, Direction, DirectionConfig, Distribution, FieldValue, JitterConfig, LossConfig,
-    ProbabilityConfig, ProfileConfig, RelayConfig, DEFAULT_MAX_DELAY_MS, MAX_DELAY_MS,
-    MAX_INPUT_RATE_HZ, MAX_RATE_LIMIT_MS,
+    link_salt, link_seed, ConfigError, DirectionConfig, Distribution, FieldValue, JitterConfig,
+    LinkImpairments, LossConfig, ProbabilityConfig, ProfileConfig, RelayConfig, RelayConfigError,
+    RelaySettings, DEFAULT_MAX_DELAY_MS, MAX_DELAY_MS, MAX_INPUT_RATE_HZ, MAX_RATE_LIMIT_MS,
+    T1_SALT, T2_SALT,
 };
 pub use link::{Corruptible, Delivered, DropCause, Link, PushOutcome};
 pub use queue::{capacity_for, DelayQueue, Entry, QueueFull};
