@@ -1,17 +1,31 @@
-//! `tandem-relay`: models T1 (operator→robot) and T2 (robot→operator) between the sites.
+//! `tandem-relay`: one delay-injection hop per `[[link]]` of the deployment (in a two-site file,
+//! `t1` operator→robot and `t2` robot→operator).
+//!
+//! - Runtime control (`RelaySet`, `tandem relay set`) names the hop by its link name.
+//! - SIGHUP re-reads the file and takes every hop's new impairments, all or nothing; the set of
+//!   link names cannot change at runtime.
+//! - Status record `extra[]` (the earlier two-direction layout, for the first two links in file
+//!   order): `extra[0]`, `extra[1]` = measured delay p50 (ms) of link 0 and link 1, `extra[2]`,
+//!   `extra[3]` = their queue lengths (samples); 0 where there is no such link. Further links are
+//!   in the exit summary only.
+//! - Exit summary: one entry per link keyed by the link name (`t1`, `t2` for a two-site file)
+//!   with the configured (start-up) delay, measured delay and lateness, counters and the
+//!   `final_delay_ms` after runtime changes; `runtime_changes` counts accepted changes and
+//!   reloads. A link whose name is one of the process-level keys (`runtime_changes`, `service`,
+//!   `lockstep`) is keyed `link/<name>` instead.
 
 use clap::Parser;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use tandem_ipc::{source, OperatorPacket, RelaySet, RelaySetReply, RobotPacket};
-use tandem_relay::impair::{Direction, RelayConfig};
+use tandem_ipc::{source, RelaySet, RelaySetReply};
+use tandem_relay::impair::{RelayConfig, RelayConfigError};
 use tandem_relay::run::Hop;
 use tandem_runtime::lockstep::Phase;
 use tandem_runtime::ports::Ports;
 use tandem_runtime::process::{main_with, run_on_clock};
 use tandem_runtime::service::{Hooks, Service};
 use tandem_runtime::status::StatusReporter;
-use tandem_runtime::{alloc, config, rt, signals::Signals};
+use tandem_runtime::{alloc, rt, signals::Signals};
 use tandem_runtime::{Cycle, CycleTask, DeploymentConfig, LoopControl, LoopMetrics};
 
 #[global_allocator]
@@ -38,24 +52,43 @@ fn main() -> ExitCode {
 type ControlServer =
     iceoryx2::port::server::Server<tandem_runtime::ports::Svc, RelaySet, (), RelaySetReply, ()>;
 
+/// Summary keys of the process itself; a link of the same name is keyed `link/<name>`.
+const PROCESS_KEYS: [&str; 3] = ["runtime_changes", "service", "lockstep"];
+
 struct Relay {
-    t1: Hop<OperatorPacket>,
-    t2: Hop<RobotPacket>,
+    /// One hop per link, in the order of `cfg.links`.
+    hops: Vec<Hop>,
     status: StatusReporter,
+    /// What every hop runs now (its `links` in the order of `hops`).
     cfg: RelayConfig,
     control: ControlServer,
     changes: u64,
 }
 
+/// `t1 50 ms, t2 70 ms` (or `no links`).
+fn delays(cfg: &RelayConfig) -> String {
+    if cfg.links.is_empty() {
+        return "no links".into();
+    }
+    cfg.links
+        .iter()
+        .map(|l| format!("{} {} ms", l.name, l.cfg.delay_ms))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 impl Relay {
-    /// Applies a runtime change to one direction (from the next sample on).
+    /// Applies a runtime change to one hop, named by its link (from the next sample on).
     fn apply(&mut self, r: &RelaySet) -> Result<String, String> {
-        let (dir, name) = match r.direction {
-            1 => (Direction::T1, "t1"),
-            2 => (Direction::T2, "t2"),
-            d => return Err(format!("direction = {d}: 1 (t1) or 2 (t2)")),
+        let name = tandem_ipc::read_name(&r.link);
+        let Some(i) = self.cfg.position(&name) else {
+            return Err(if self.cfg.links.is_empty() {
+                format!("link {name:?}: this relay runs no links")
+            } else {
+                format!("link {name:?}: one of {:?}", self.cfg.names())
+            });
         };
-        let mut c = self.cfg.direction(dir).clone();
+        let mut c = self.cfg.links[i].cfg.clone();
         if r.delay_ms.is_finite() {
             c.delay_ms = r.delay_ms;
         }
@@ -80,44 +113,63 @@ impl Relay {
                 None
             };
         }
-        c.validate()
-            .map_err(|e| e.with_scope(dir.scope()).to_string())?;
-        match dir {
-            Direction::T1 => self.t1.link.reconfigure(&c),
-            Direction::T2 => self.t2.link.reconfigure(&c),
-        }
-        .map_err(|e| e.with_scope(dir.scope()).to_string())?;
+        let scoped =
+            |e: tandem_relay::ConfigError| RelayConfigError::invalid(i, &name, e).to_string();
+        c.validate().map_err(scoped)?;
+        self.hops[i].link.reconfigure(&c).map_err(scoped)?;
         let msg = format!(
             "{name}: delay {} ms, jitter {:?} ms, loss {:?}",
             c.delay_ms,
             c.jitter.map(|j| j.ms),
             c.loss
         );
-        match dir {
-            Direction::T1 => self.cfg.t1 = c,
-            Direction::T2 => self.cfg.t2 = c,
-        }
+        self.cfg.links[i].cfg = c;
         self.changes += 1;
         Ok(msg)
     }
 
-    /// SIGHUP: takes both directions of a re-read `[relay]` (validated, from the next sample on).
-    fn reload(&mut self, cfg: RelayConfig) -> Result<String, String> {
-        self.t1
-            .link
-            .reconfigure(&cfg.t1)
-            .map_err(|e| e.with_scope(Direction::T1.scope()).to_string())?;
-        if let Err(e) = self.t2.link.reconfigure(&cfg.t2) {
-            // all or nothing: t1 goes back to the configuration it ran before (accepted then)
-            let _ = self.t1.link.reconfigure(&self.cfg.t1);
-            return Err(e.with_scope(Direction::T2.scope()).to_string());
+    /// SIGHUP: takes every hop's impairments of a re-read file (validated, from the next sample
+    /// on), all or nothing. The links are matched by name; the set of names cannot change.
+    fn reload(&mut self, new: RelayConfig) -> Result<String, String> {
+        let mut old_names = self.cfg.names();
+        let mut new_names = new.names();
+        old_names.sort_unstable();
+        new_names.sort_unstable();
+        if old_names != new_names {
+            return Err(format!(
+                "links {:?} -> {:?}: the set of links cannot change at runtime (restart)",
+                self.cfg.names(),
+                new.names()
+            ));
         }
-        let msg = format!("t1 {} ms, t2 {} ms", cfg.t1.delay_ms, cfg.t2.delay_ms);
-        self.cfg = cfg;
+        // The new configuration in the order of the hops.
+        let mut next = RelayConfig {
+            seed: new.seed,
+            links: Vec::with_capacity(self.hops.len()),
+        };
+        for k in 0..self.hops.len() {
+            let i = new.position(&self.hops[k].name).expect("same set of names");
+            let l = &new.links[i];
+            if let Err(e) = self.hops[k].link.reconfigure(&l.cfg) {
+                // all or nothing: the hops already changed go back to the configuration they ran
+                // before (accepted then)
+                for (h, old) in self.hops[..k].iter_mut().zip(&self.cfg.links) {
+                    let _ = h.link.reconfigure(&old.cfg);
+                }
+                return Err(RelayConfigError::invalid(i, &l.name, e).to_string());
+            }
+            next.links.push(l.clone());
+        }
+        if next.seed != self.cfg.seed {
+            tracing::warn!(
+                "relay.seed: a new seed takes effect at restart (the random streams are kept)"
+            );
+        }
+        let msg = delays(&next);
+        self.cfg = next;
         self.changes += 1;
         Ok(msg)
     }
-
     fn serve_control(&mut self, now_ns: u64) {
         while let Ok(Some(req)) = self.control.receive() {
             let r = *req.payload();
@@ -144,34 +196,32 @@ impl Relay {
 
 impl CycleTask for Relay {
     fn step(&mut self, c: &Cycle, m: &mut LoopMetrics) -> LoopControl {
-        let (r1, _) = self.t1.step(c.now_ns);
-        let (r2, _) = self.t2.step(c.now_ns);
-        m.samples_received += r1 + r2;
+        for h in &mut self.hops {
+            let (received, _) = h.step(c.now_ns);
+            m.samples_received += received;
+        }
         LoopControl::Continue
     }
     fn housekeeping(&mut self, c: &Cycle, m: &mut LoopMetrics, overruns: u64) -> LoopControl {
+        // extra[0..2]: measured p50 of links 0 and 1; extra[2..4]: their queue lengths.
         let e = &mut self.status.record.extra;
-        e[0] = self.t1.measured.summary().p50_ms;
-        e[1] = self.t2.measured.summary().p50_ms;
-        e[2] = self.t1.link.len() as f64;
-        e[3] = self.t2.link.len() as f64;
+        for (k, h) in self.hops.iter().take(2).enumerate() {
+            e[k] = h.measured.summary().p50_ms;
+            e[2 + k] = h.link.len() as f64;
+        }
         self.status.publish(c.now_ns, m, overruns);
         self.serve_control(c.now_ns);
         LoopControl::Continue
     }
 }
 
-fn hop_json<
-    T: Copy + tandem_relay::Corruptible + core::fmt::Debug + iceoryx2::prelude::ZeroCopySend,
->(
-    h: &Hop<T>,
-    configured_ms: f64,
-) -> serde_json::Value {
+fn hop_json(h: &Hop, configured_ms: f64, final_ms: f64) -> serde_json::Value {
     let st = h.link.stats();
     let m = h.measured.summary();
     let l = h.lateness.summary();
     serde_json::json!({
         "configured_delay_ms": configured_ms,
+        "final_delay_ms": final_ms,
         "measured_delay_ms": { "p50": m.p50_ms, "p99": m.p99_ms, "min": m.min_ms, "max": m.max_ms, "count": m.count },
         "relay_lateness_ms": { "p50": l.p50_ms, "p99": l.p99_ms, "max": l.max_ms },
         "received": st.received, "delivered": st.delivered,
@@ -181,21 +231,29 @@ fn hop_json<
     })
 }
 
-fn run(args: Args) -> Result<(), String> {
-    let dep = DeploymentConfig::load(&args.config).map_err(|e| e.to_string())?;
-    let mut cfg: RelayConfig = config::section(&dep.relay, "relay").map_err(|e| e.to_string())?;
-    cfg.validate().map_err(|e| e.to_string())?;
-    if let Some(dir) = args.config.parent() {
+/// The relay's configuration of a deployment file, relative trace paths resolved against the
+/// file's directory.
+fn relay_config(dep: &DeploymentConfig, path: &std::path::Path) -> Result<RelayConfig, String> {
+    let mut cfg = RelayConfig::from_deployment(dep).map_err(|e| e.to_string())?;
+    if let Some(dir) = path.parent() {
         cfg.resolve_paths(dir);
     }
+    Ok(cfg)
+}
+
+fn run(args: Args) -> Result<(), String> {
+    let dep = DeploymentConfig::load(&args.config).map_err(|e| e.to_string())?;
+    let cfg = relay_config(&dep, &args.config)?;
     let signals = Signals::install().map_err(|e| e.to_string())?;
     let initial = dep.clone();
     let load = move |p: &std::path::Path| reload_config(&initial, p);
     let mut service = Service::start("tandem-relay", &args.config, &signals, Some(Box::new(load)))?;
     let ports = Ports::open(&dep.name, "tandem-relay").map_err(|e| e.to_string())?;
+    let hops = (0..cfg.links.len())
+        .map(|i| Hop::open(&ports, &cfg, i, dep.rate_hz))
+        .collect::<Result<Vec<_>, _>>()?;
     let mut relay = Relay {
-        t1: Hop::open(&ports, &cfg, Direction::T1, dep.rate_hz)?,
-        t2: Hop::open(&ports, &cfg, Direction::T2, dep.rate_hz)?,
+        hops,
         status: StatusReporter::open(&ports, "tandem-relay", source::RELAY)
             .map_err(|e| e.to_string())?,
         control: ports
@@ -209,12 +267,14 @@ fn run(args: Args) -> Result<(), String> {
     };
     relay.status.record.lifecycle = tandem_ipc::lifecycle::ACTIVE;
     let rt_report = rt::setup(&dep.rt).map_err(|e| e.to_string())?;
-    tracing::info!(
-        t1_ms = cfg.t1.delay_ms,
-        t2_ms = cfg.t2.delay_ms,
-        ?rt_report,
-        "relay running"
-    );
+    if cfg.links.is_empty() {
+        tracing::info!(
+            ?rt_report,
+            "relay running idle: the deployment has no links (no [[link]] entries)"
+        );
+    } else {
+        tracing::info!(links = %delays(&cfg), ?rt_report, "relay running");
+    }
 
     let hooks = Hooks {
         ready: |_: &Relay| true,
@@ -233,20 +293,27 @@ fn run(args: Args) -> Result<(), String> {
     )?;
     service.finish(run, &mut s);
     s.extra
-        .insert("t1".into(), hop_json(&relay.t1, cfg.t1.delay_ms));
-    s.extra
-        .insert("t2".into(), hop_json(&relay.t2, cfg.t2.delay_ms));
-    s.extra
         .insert("runtime_changes".into(), relay.changes.into());
-    s.extra
-        .insert("t1_final_delay_ms".into(), relay.cfg.t1.delay_ms.into());
-    s.extra
-        .insert("t2_final_delay_ms".into(), relay.cfg.t2.delay_ms.into());
+    for ((h, start), now) in relay.hops.iter().zip(&cfg.links).zip(&relay.cfg.links) {
+        let key = if PROCESS_KEYS.contains(&h.name.as_str()) {
+            tracing::warn!(
+                "link {}: its summary entry is keyed link/{} (the name is a process-level key)",
+                h.name,
+                h.name
+            );
+            format!("link/{}", h.name)
+        } else {
+            h.name.clone()
+        };
+        s.extra
+            .insert(key, hop_json(h, start.cfg.delay_ms, now.cfg.delay_ms));
+    }
     s.print();
     Ok(())
 }
 
-/// Loads and validates the `[relay]` of a re-read deployment file (name and rate must not change).
+/// Loads and validates the relay's part of a re-read deployment file (name and rate must not
+/// change; the set of links is checked by [`Relay::reload`]).
 fn reload_config(
     initial: &DeploymentConfig,
     path: &std::path::Path,
@@ -255,10 +322,5 @@ fn reload_config(
     if dep.name != initial.name || dep.rate_hz != initial.rate_hz {
         return Err("name, rate_hz: cannot change at runtime (restart)".into());
     }
-    let mut cfg: RelayConfig = config::section(&dep.relay, "relay").map_err(|e| e.to_string())?;
-    cfg.validate().map_err(|e| e.to_string())?;
-    if let Some(dir) = path.parent() {
-        cfg.resolve_paths(dir);
-    }
-    Ok(cfg)
+    relay_config(&dep, path)
 }
