@@ -78,7 +78,7 @@ pub fn check(path: Option<&Path>) -> Result<CheckReport, String> {
     if path.is_none() {
         let _ = std::fs::remove_dir_all(&dir);
     }
-    let (relay, ctl, gains) = checked?;
+    let (_relay, ctl, gains) = checked?;
     let analysed = dep.sites.iter().any(|s| {
         dep.site_scheme(s)
             .and_then(tandem_daemon::scheme::find)

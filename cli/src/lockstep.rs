@@ -53,10 +53,18 @@ pub fn plan(dep: &DeploymentConfig) -> Vec<Planned> {
         args: args.iter().map(|a| a.to_string()).collect(),
     };
     for pl in &dep.plants {
-        p.push(one(dep.plant_process_name(&pl.name), "tandem-plant", &["--plant", &pl.name]));
+        p.push(one(
+            dep.plant_process_name(&pl.name),
+            "tandem-plant",
+            &["--plant", &pl.name],
+        ));
     }
     for d in &dep.devices {
-        p.push(one(format!("tandem-shim-{}", d.name), "tandem-shim", &["--device", &d.name]));
+        p.push(one(
+            format!("tandem-shim-{}", d.name),
+            "tandem-shim",
+            &["--device", &d.name],
+        ));
     }
     if !dep.links.is_empty() {
         p.push(one("tandem-relay".into(), "tandem-relay", &[]));
@@ -64,7 +72,11 @@ pub fn plan(dep: &DeploymentConfig) -> Vec<Planned> {
     let mut sites: Vec<_> = dep.sites.iter().collect();
     sites.sort_by_key(|s| dep.plants_at(&s.name).next().is_none());
     for s in sites {
-        p.push(one(format!("tandemd-{}", s.name), "tandemd", &["--site", &s.name]));
+        p.push(one(
+            format!("tandemd-{}", s.name),
+            "tandemd",
+            &["--site", &s.name],
+        ));
     }
     p
 }

@@ -56,10 +56,12 @@ impl ControllerConfig {
         }
         let mut d = dep.clone();
         if let Some(s) = &site.scheme {
-            d.controller.insert("law".into(), toml::Value::String(s.clone()));
+            d.controller
+                .insert("law".into(), toml::Value::String(s.clone()));
         }
         if let Some(p) = &site.profile {
-            d.controller.insert("profile".into(), toml::Value::String(p.clone()));
+            d.controller
+                .insert("profile".into(), toml::Value::String(p.clone()));
         }
         Self::from_deployment(&d, base)
     }

@@ -73,7 +73,12 @@ fn run(args: Args) -> Result<(), String> {
     let ports = Ports::open(&dep.name, &name).map_err(|e| e.to_string())?;
     let mut s = Site::open(&dep, &ports, &site.name, role, controller)?;
     let rt_report = rt::setup(&dep.rt).map_err(|e| e.to_string())?;
-    tracing::info!(scheme = scheme.name(), role = role.name, ?rt_report, "{name} running");
+    tracing::info!(
+        scheme = scheme.name(),
+        role = role.name,
+        ?rt_report,
+        "{name} running"
+    );
     // ready once the law runs (its endpoints fresh); safe while it does not
     let hooks = Hooks {
         ready: |s: &Site| s.law.active(),
@@ -113,4 +118,3 @@ impl Svc<'_> {
         Service::start(name, self.config, signals, Some(Box::new(load)))
     }
 }
-

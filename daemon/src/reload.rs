@@ -61,13 +61,19 @@ impl Reloader {
         let site = dep
             .site(&self.site)
             .ok_or_else(|| format!("site {:?}: no longer in the file (restart)", self.site))?;
-        let (ctl, gains) = ControllerConfig::for_site(&dep, site, path.parent())
-            .map_err(|e| e.to_string())?;
+        let (ctl, gains) =
+            ControllerConfig::for_site(&dep, site, path.parent()).map_err(|e| e.to_string())?;
         let (i, c) = (&self.initial, &self.controller);
         fn topology(d: &DeploymentConfig) -> Vec<String> {
-            let s = d.sites.iter().map(|s| format!("{}/{}/{:?}", s.name, s.role, s.scheme));
+            let s = d
+                .sites
+                .iter()
+                .map(|s| format!("{}/{}/{:?}", s.name, s.role, s.scheme));
             let p = d.plants.iter().map(|p| format!("{}@{}", p.name, p.site));
-            let l = d.links.iter().map(|l| format!("{}:{}>{}", l.name, l.from, l.to));
+            let l = d
+                .links
+                .iter()
+                .map(|l| format!("{}:{}>{}", l.name, l.from, l.to));
             s.chain(p).chain(l).collect()
         }
         for (field, same) in [
@@ -124,7 +130,11 @@ pub fn apply(s: &mut Site, r: SiteReload) -> Result<String, String> {
     for l in &mut s.links_in {
         if let Some((_, t)) = r.link_timeouts_ns.iter().find(|(n, _)| *n == l.name) {
             l.track.timeout_ns = *t;
-            links.push_str(&format!(", {} packet timeout {} ms", l.name, *t as f64 * 1e-6));
+            links.push_str(&format!(
+                ", {} packet timeout {} ms",
+                l.name,
+                *t as f64 * 1e-6
+            ));
         }
     }
     Ok(format!(

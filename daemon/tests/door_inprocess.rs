@@ -12,7 +12,7 @@ use tandem_daemon::controller::seed000::{Seed000Operator, Seed000Robot};
 use tandem_daemon::controller::{
     OperatorController, OperatorIn, OperatorOut, RobotController, RobotIn, RobotOut,
 };
-use tandem_ipc::{JointState, OperatorPacket, RobotPacket};
+use tandem_ipc::{JointState, TaskPacket};
 use tandem_model::gen3::GEN3_EFFORT_LIMITS;
 use tandem_model::{Pantograph, Phantom};
 use tandem_plant::process::safe_input;
@@ -129,19 +129,12 @@ fn run(file: &str, seconds: f64, trace_s: f64, fault: Option<Fault>) -> Outcome 
         )
         .expect("pantograph"),
     );
-    let mut plant = Plant::new(PlantConfig::from_table(&dep.plant).expect("plant"));
-    let delay = |d: &str| {
-        dep.relay
-            .get(d)
-            .and_then(|t| t.get("delay_ms"))
-            .and_then(|v| v.as_float())
-            .unwrap_or(0.0)
-            .round() as usize
-    };
+    let mut plant = Plant::new(PlantConfig::for_plant(&dep.plants[0]).expect("plant"));
+    let delay = |d: &str| dep.link_delay_ms(d).round() as usize;
     let (t1, t2) = (delay("t1"), delay("t2"));
     let dt = 1.0 / dep.rate_hz;
-    let mut to_robot: VecDeque<OperatorPacket> = VecDeque::new();
-    let mut to_op: VecDeque<RobotPacket> = VecDeque::new();
+    let mut to_robot: VecDeque<TaskPacket> = VecDeque::new();
+    let mut to_op: VecDeque<TaskPacket> = VecDeque::new();
     let mut oi = OperatorIn::default();
     let mut oo = OperatorOut::default();
     let mut ro = RobotOut::default();
@@ -167,7 +160,7 @@ fn run(file: &str, seconds: f64, trace_s: f64, fault: Option<Fault>) -> Outcome 
             v_re: [0.0; 11],
             f_ee: [f_meas.x, f_meas.y, f_meas.z],
             plant_fresh: true,
-            operator: OperatorPacket::zeroed(),
+            operator: TaskPacket::zeroed(),
             operator_fresh: false,
         };
         ri.q_re.copy_from_slice(plant.q.as_slice());

@@ -13,7 +13,7 @@ use tandem_daemon::controller::{
     OperatorController, OperatorIn, OperatorOut, RobotController, RobotOut,
 };
 use tandem_daemon::gains::Gains;
-use tandem_ipc::{OperatorPacket, RobotPacket};
+use tandem_ipc::TaskPacket;
 
 /// A well-conditioned assemblable pantograph posture.
 fn panto_home() -> Vector2<f64> {
@@ -71,8 +71,8 @@ fn run(profile: &str, seconds: f64, release_s: Option<f64>) -> Outcome {
         target: x2_0 + Vector2::new(0.01, 0.01),
     };
     let (t1, t2) = (50usize, 70usize);
-    let mut to_robot: VecDeque<OperatorPacket> = VecDeque::new();
-    let mut to_op: VecDeque<RobotPacket> = VecDeque::new();
+    let mut to_robot: VecDeque<TaskPacket> = VecDeque::new();
+    let mut to_op: VecDeque<TaskPacket> = VecDeque::new();
     let mut oo = OperatorOut::default();
     let mut ro = RobotOut::default();
     let n = (seconds / dt) as usize;

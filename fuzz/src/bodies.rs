@@ -4,8 +4,7 @@
 //! path, or a command that would leave a consumer non-finite or over its limit.
 
 use tandem_ipc::{
-    command_mode, JointCommand, JointState, Limits, OperatorPacket, RobotPacket, Validate,
-    MAX_JOINTS,
+    command_mode, JointCommand, JointState, Limits, TaskPacket, Validate, MAX_JOINTS,
 };
 use tandem_plant::{CommandGate, WheelMode};
 use tandem_runtime::LoopMetrics;
@@ -70,13 +69,15 @@ pub fn config_text(text: &str) -> bool {
 /// The owners' section validators (what `tandem check` runs): relay, controller and gains,
 /// plant, simulated devices' parameters.
 fn sections(dep: &tandem_runtime::DeploymentConfig) -> Result<(), String> {
-    let relay: tandem_relay::RelayConfig =
-        tandem_runtime::config::section(&dep.relay, "relay").map_err(|e| e.to_string())?;
+    let relay = tandem_relay::RelayConfig::from_deployment(dep).map_err(|e| e.to_string())?;
     relay.validate().map_err(|e| e.to_string())?;
     let dir = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../config"));
     tandem_daemon::config::ControllerConfig::from_deployment(dep, Some(dir))
         .map_err(|e| e.to_string())?;
-    tandem_plant::PlantConfig::from_table(&dep.plant).map_err(|e| e.to_string())?;
+    for p in &dep.plants {
+        tandem_plant::PlantConfig::for_plant(p).map_err(|e| e.to_string())?;
+    }
+    tandem_daemon::scheme::check_topology(dep).map_err(|e| e.to_string())?;
     for (i, d) in dep.devices.iter().enumerate() {
         tandem_shim::sim::scenario::SimDeviceParams::from_table(
             &d.params,
@@ -224,14 +225,14 @@ pub fn payload_bytes(data: &[u8], consumers: &mut Consumers) -> Tally {
             t.rejected += 1;
         }
     }
-    let p: OperatorPacket = from_bytes(OperatorPacket::zeroed(), data);
+    let p: TaskPacket = from_bytes(TaskPacket::zeroed(), data);
     t.tried += 1;
     if p.validate(&l2).is_ok() {
         assert_channels_sane(p.channel_count, &p.channels, &l2);
     } else {
         t.rejected += 1;
     }
-    let r: RobotPacket = from_bytes(RobotPacket::zeroed(), data);
+    let r: TaskPacket = from_bytes(TaskPacket::zeroed(), data);
     t.tried += 1;
     if r.validate(&l2).is_ok() {
         assert_channels_sane(r.channel_count, &r.channels, &l2);

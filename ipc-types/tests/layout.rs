@@ -43,16 +43,11 @@ fn teleop_layout() {
     assert_eq!(offset_of!(TaskSignal, x), 8);
     assert_eq!(offset_of!(TaskSignal, xd), 8 + 8 * MAX_TASK_DIM);
     assert_eq!(offset_of!(TaskSignal, f), 8 + 16 * MAX_TASK_DIM);
-    for (size, off) in [
-        (
-            size_of::<OperatorPacket>(),
-            offset_of!(OperatorPacket, channels),
-        ),
-        (size_of::<RobotPacket>(), offset_of!(RobotPacket, channels)),
-    ] {
-        assert_eq!(off, 32);
-        assert_eq!(size, 32 + MAX_CHANNELS * size_of::<TaskSignal>());
-    }
+    assert_eq!(offset_of!(TaskPacket, channels), 32);
+    assert_eq!(
+        size_of::<TaskPacket>(),
+        32 + MAX_CHANNELS * size_of::<TaskSignal>()
+    );
 }
 
 #[test]
@@ -62,8 +57,12 @@ fn descriptor_status_truth_layout() {
     assert_eq!(offset_of!(DeviceDescriptor, rate_hz), 24 + NAME_LEN + 16);
     assert_eq!(offset_of!(DeviceDescriptor, q_min), 24 + NAME_LEN + 24);
     assert_eq!(
-        size_of::<DeviceDescriptor>(),
+        offset_of!(DeviceDescriptor, joint_names),
         24 + NAME_LEN + 24 + 4 * 8 * MAX_JOINTS
+    );
+    assert_eq!(
+        size_of::<DeviceDescriptor>(),
+        24 + NAME_LEN + 24 + 4 * 8 * MAX_JOINTS + JOINT_NAME_LEN * MAX_JOINTS
     );
     assert_eq!(offset_of!(Status, process), 24);
     assert_eq!(offset_of!(Status, cycles), 24 + NAME_LEN + 8);
@@ -76,7 +75,7 @@ fn descriptor_status_truth_layout() {
     for a in [
         align_of::<JointState>(),
         align_of::<JointCommand>(),
-        align_of::<OperatorPacket>(),
+        align_of::<TaskPacket>(),
         align_of::<DeviceDescriptor>(),
         align_of::<Status>(),
         align_of::<GroundTruth>(),
@@ -92,8 +91,7 @@ fn type_names_are_versioned() {
         [
             JointState::type_name(),
             JointCommand::type_name(),
-            OperatorPacket::type_name(),
-            RobotPacket::type_name(),
+            TaskPacket::type_name(),
             DeviceDescriptor::type_name(),
             Status::type_name(),
             GroundTruth::type_name(),

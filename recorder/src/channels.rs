@@ -3,8 +3,8 @@
 use iceoryx2::prelude::ZeroCopySend;
 use tandem_ipc::names::LinkEnd;
 use tandem_ipc::{
-    ControlRequest, DeviceDescriptor, GroundTruth, JointCommand, JointState, ServiceNames,
-    Status, TaskPacket,
+    ControlRequest, DeviceDescriptor, GroundTruth, JointCommand, JointState, ServiceNames, Status,
+    TaskPacket,
 };
 use tandem_runtime::ports::ChannelKind;
 use tandem_runtime::DeploymentConfig;

@@ -252,7 +252,11 @@ pub fn migrate(raw: RawDeployment) -> Result<DeploymentConfig, ConfigError> {
 
 fn plant_entries(v: toml::Value) -> Result<Vec<PlantConfig>, ConfigError> {
     let toml::Value::Array(a) = v else {
-        return Err(ConfigError::new("plant", v.to_string(), "[[plant]] entries"));
+        return Err(ConfigError::new(
+            "plant",
+            v.to_string(),
+            "[[plant]] entries",
+        ));
     };
     let mut out = Vec::new();
     for (i, e) in a.into_iter().enumerate() {
@@ -471,10 +475,16 @@ delay_ms = 50.0
         assert_eq!(d.plants[0].site, "remote");
         assert!(d.plants[0].params.contains_key("safe_damping"));
         assert_eq!(d.links.len(), 2);
-        assert_eq!((d.links[0].from.as_str(), d.links[0].to.as_str()), ("local", "remote"));
+        assert_eq!(
+            (d.links[0].from.as_str(), d.links[0].to.as_str()),
+            ("local", "remote")
+        );
         assert_eq!(d.link_delay_ms("t1"), 50.0);
         assert_eq!(d.link_delay_ms("t2"), 0.0);
-        assert!(!d.relay.contains_key("t1"), "hop tables move to their links");
+        assert!(
+            !d.relay.contains_key("t1"),
+            "hop tables move to their links"
+        );
         assert_eq!(d.relay.get("seed").and_then(|v| v.as_integer()), Some(3));
     }
 
@@ -542,8 +552,8 @@ delay_ms = 20.0
         ))
         .unwrap_err();
         assert_eq!(e.field, "plant", "{e}");
-        let e = DeploymentConfig::from_toml(&LEGACY.replace("task", "site = \"x\"\ntask"))
-            .unwrap_err();
+        let e =
+            DeploymentConfig::from_toml(&LEGACY.replace("task", "site = \"x\"\ntask")).unwrap_err();
         assert_eq!(e.field, "device[0].site", "{e}");
     }
 }

@@ -13,7 +13,7 @@ static ALLOC: CountingAlloc = CountingAlloc;
 #[test]
 fn publish_and_drain_do_not_allocate() {
     let ports = Ports::open(&format!("alloc-test-{}", std::process::id()), "alloc-test").unwrap();
-    let name = ports.names.plant_state().unwrap();
+    let name = ports.names.plant_state("wmm").unwrap();
     let p = ports
         .publisher::<JointState>(&name, ChannelKind::State)
         .unwrap();

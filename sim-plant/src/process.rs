@@ -184,8 +184,17 @@ pub fn safe_input(plant: &Plant, dt: f64) -> PlantInput {
 /// The WMM's inputs as its descriptor names them: the four mecanum wheels (front-left,
 /// front-right, rear-left, rear-right), then the Gen3's seven joints.
 pub const JOINT_NAMES: [&str; PLANT_DOF as usize] = [
-    "wheel_fl", "wheel_fr", "wheel_rl", "wheel_rr", "gen3_joint_1", "gen3_joint_2",
-    "gen3_joint_3", "gen3_joint_4", "gen3_joint_5", "gen3_joint_6", "gen3_joint_7",
+    "wheel_fl",
+    "wheel_fr",
+    "wheel_rl",
+    "wheel_rr",
+    "gen3_joint_1",
+    "gen3_joint_2",
+    "gen3_joint_3",
+    "gen3_joint_4",
+    "gen3_joint_5",
+    "gen3_joint_6",
+    "gen3_joint_7",
 ];
 
 /// Who a plant process is: its `[[plant]]` name, process name and index in the file (its source
@@ -273,11 +282,19 @@ impl PlantProcess {
         let e = |e: PortError| e.to_string();
         let s = |e: tandem_ipc::NameError| e.to_string();
         let desc_pub = ports
-            .publisher::<DeviceDescriptor>(&n.plant_descriptor(id.name).map_err(s)?, ChannelKind::Latched)
+            .publisher::<DeviceDescriptor>(
+                &n.plant_descriptor(id.name).map_err(s)?,
+                ChannelKind::Latched,
+            )
             .map_err(e)?;
         publish(
             &desc_pub,
-            &descriptor(&plant, source_id, rate_hz, tandem_runtime::clock::monotonic_ns()),
+            &descriptor(
+                &plant,
+                source_id,
+                rate_hz,
+                tandem_runtime::clock::monotonic_ns(),
+            ),
         );
         let state_pub = ports
             .publisher(&n.plant_state(id.name).map_err(s)?, ChannelKind::State)

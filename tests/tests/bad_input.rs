@@ -16,11 +16,11 @@ use std::cell::{Cell, RefCell};
 use std::io::Write;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
-use tandem_daemon::site::local::descriptor_ok;
+use tandem_daemon::site::run::descriptor_ok;
 use tandem_daemon::site::{condition, InputTrack};
 use tandem_ipc::{
-    command_mode, flags, DeviceDescriptor, Header, JointCommand, JointState, Limits,
-    OperatorPacket, RobotPacket, TaskSignal, MAX_JOINTS,
+    command_mode, flags, DeviceDescriptor, Header, JointCommand, JointState, Limits, TaskPacket,
+    TaskSignal, MAX_JOINTS,
 };
 
 /// Per-consumer figures: (name, tried, rejected, leaked).
@@ -350,13 +350,13 @@ fn channels(g: &mut Gen, count: u32) -> ([TaskSignal; 4], bool) {
 fn tandemd_packet_inputs() {
     let t = run_seeds(2000, |g, t| {
         let l = Limits::physical(2);
-        let mut op = InputTrack::new(OperatorPacket::zeroed(), l, 100_000_000);
-        let mut rp = InputTrack::new(RobotPacket::zeroed(), l, 120_000_000);
+        let mut op = InputTrack::new(TaskPacket::zeroed(), l, 100_000_000);
+        let mut rp = InputTrack::new(TaskPacket::zeroed(), l, 120_000_000);
         let (mut s1, mut s2) = (Stream::new(), Stream::new());
         let mut now = 1_000_000_000u64;
         let mut m = tandem_runtime::LoopMetrics::new();
         for _ in 0..50 {
-            let mut p = OperatorPacket::zeroed();
+            let mut p = TaskPacket::zeroed();
             let (h, odd) = s1.header(g, now);
             p.header = h;
             p.channel_count = g.count(2);
@@ -370,7 +370,7 @@ fn tandemd_packet_inputs() {
             if took {
                 s1.last = p.header;
             }
-            let mut r = RobotPacket::zeroed();
+            let mut r = TaskPacket::zeroed();
             let (h, odd) = s2.header(g, now);
             r.header = h;
             r.channel_count = g.count(2);
@@ -448,16 +448,16 @@ fn relay_input() {
             "delay_ms = 2.0\n[corrupt]\nprobability = 0.1\n[duplicate]\nprobability = 0.05",
         )
         .expect("relay config");
-        let mut link: Link<OperatorPacket> = Link::new(&cfg, 1000.0, g.next()).expect("link");
+        let mut link: Link<TaskPacket> = Link::new(&cfg, 1000.0, g.next()).expect("link");
         let mut sent = Vec::new();
         let mut now = 1_000_000_000u64;
         let l = Limits::physical(2);
         for _ in 0..100 {
-            let mut bytes = [0u8; core::mem::size_of::<OperatorPacket>()];
+            let mut bytes = [0u8; core::mem::size_of::<TaskPacket>()];
             for b in bytes.iter_mut() {
                 *b = g.next() as u8;
             }
-            let mut p = bodies::from_bytes(OperatorPacket::zeroed(), &bytes);
+            let mut p = bodies::from_bytes(TaskPacket::zeroed(), &bytes);
             p.header.seq = sent.len() as u64 + 1;
             sent.push(p);
             let _ = link.push(now, p);

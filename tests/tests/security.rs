@@ -34,7 +34,7 @@ fn try_publish_commands(deployment: &str) -> Result<Vec<String>, String> {
     let ports = Ports::open(deployment, "intruder").map_err(|e| format!("node: {e}"))?;
     let mut refused = Vec::new();
     for (what, name) in [
-        ("plant command", ports.names.plant_command().unwrap()),
+        ("plant command", ports.names.plant_command("wmm").unwrap()),
         (
             "device command",
             ports.names.device_command("phantom").unwrap(),
@@ -97,13 +97,16 @@ fn try_attach(deployment: &str, files: &[String]) -> Result<Vec<String>, String>
         Ok(ports) => {
             let n = &ports.names;
             if ports
-                .subscriber::<tandem_ipc::JointState>(&n.plant_state().unwrap(), ChannelKind::State)
+                .subscriber::<tandem_ipc::JointState>(
+                    &n.plant_state("wmm").unwrap(),
+                    ChannelKind::State,
+                )
                 .is_ok()
             {
                 return Err("subscribed to the plant state".into());
             }
             if ports
-                .publisher::<JointCommand>(&n.plant_command().unwrap(), ChannelKind::Command)
+                .publisher::<JointCommand>(&n.plant_command("wmm").unwrap(), ChannelKind::Command)
                 .is_ok()
             {
                 return Err("published plant commands".into());
@@ -361,7 +364,10 @@ fn deployments_are_isolated_by_name() {
             "b sees a's services: {services:?}"
         );
         let _p = ports
-            .publisher::<JointCommand>(&ports.names.plant_command().unwrap(), ChannelKind::Command)
+            .publisher::<JointCommand>(
+                &ports.names.plant_command("wmm").unwrap(),
+                ChannelKind::Command,
+            )
             .expect("b's own plant command publisher");
     }
     drop(obs);

@@ -173,8 +173,9 @@ pub fn site_role(
     } else {
         "controller.law".into()
     };
-    let scheme = find(name)
-        .ok_or_else(|| ConfigError::new(field, format!("{name:?}"), format!("one of {:?}", names())))?;
+    let scheme = find(name).ok_or_else(|| {
+        ConfigError::new(field, format!("{name:?}"), format!("one of {:?}", names()))
+    })?;
     let role = scheme.role(&site.role).ok_or_else(|| {
         let roles: Vec<_> = scheme.roles().iter().map(|r| r.name).collect();
         ConfigError::new(
@@ -203,7 +204,10 @@ pub fn check_topology(dep: &DeploymentConfig) -> Result<(), ConfigError> {
                 return Err(ConfigError::new(
                     format!("device[{i}].task"),
                     format!("{:?}", d.task),
-                    format!("an input of scheme {sn} role {}: one of {tasks:?}", role.name),
+                    format!(
+                        "an input of scheme {sn} role {}: one of {tasks:?}",
+                        role.name
+                    ),
                 ));
             };
             if let Some((dof, dim)) = device_model_dims(&d.model) {
@@ -223,14 +227,21 @@ pub fn check_topology(dep: &DeploymentConfig) -> Result<(), ConfigError> {
             if !dep.devices_at(&site.name).any(|d| d.task == slot.task) {
                 return Err(ConfigError::new(
                     "device",
-                    format!("no device with site = {:?}, task = {:?}", site.name, slot.task),
+                    format!(
+                        "no device with site = {:?}, task = {:?}",
+                        site.name, slot.task
+                    ),
                     format!("scheme {sn} role {} needs one", role.name),
                 ));
             }
         }
         let plants: Vec<_> = dep.plants_at(&site.name).collect();
         for (k, p) in plants.iter().enumerate() {
-            let i = dep.plants.iter().position(|q| q.name == p.name).unwrap_or(0);
+            let i = dep
+                .plants
+                .iter()
+                .position(|q| q.name == p.name)
+                .unwrap_or(0);
             let Some(slot) = role.plants.get(k) else {
                 return Err(ConfigError::new(
                     format!("plant[{i}].site"),
@@ -246,7 +257,10 @@ pub fn check_topology(dep: &DeploymentConfig) -> Result<(), ConfigError> {
                 return Err(ConfigError::new(
                     format!("plant[{i}].model"),
                     format!("{:?}", p.model),
-                    format!("scheme {sn} role {} commands a {:?} plant", role.name, slot.model),
+                    format!(
+                        "scheme {sn} role {} commands a {:?} plant",
+                        role.name, slot.model
+                    ),
                 ));
             }
             if let Some(dof) = plant_model_dof(&p.model) {
@@ -262,7 +276,11 @@ pub fn check_topology(dep: &DeploymentConfig) -> Result<(), ConfigError> {
         if plants.len() < role.plants.len() {
             return Err(ConfigError::new(
                 "plant",
-                format!("no {:?} plant at site {:?}", role.plants[plants.len()].model, site.name),
+                format!(
+                    "no {:?} plant at site {:?}",
+                    role.plants[plants.len()].model,
+                    site.name
+                ),
                 format!("scheme {sn} role {} commands one", role.name),
             ));
         }
@@ -279,7 +297,15 @@ pub fn check_topology(dep: &DeploymentConfig) -> Result<(), ConfigError> {
         let (Some(out), Some(inp)) = (out, inp) else {
             return Err(ConfigError::new(
                 format!("link[{i}]"),
-                format!("{} ({} {}) → {} ({} {})", l.from, fs.name(), fr.name, l.to, ts.name(), tr.name),
+                format!(
+                    "{} ({} {}) → {} ({} {})",
+                    l.from,
+                    fs.name(),
+                    fr.name,
+                    l.to,
+                    ts.name(),
+                    tr.name
+                ),
                 "a link between roles that exchange packets (see the schemes' roles)",
             ));
         };
@@ -304,7 +330,14 @@ pub fn build_controller(
     ctl: &ControllerConfig,
     gains: &Gains,
     dir: &Path,
-) -> Result<(&'static dyn Scheme, &'static RoleSpec, Box<dyn RoleController>), String> {
+) -> Result<
+    (
+        &'static dyn Scheme,
+        &'static RoleSpec,
+        Box<dyn RoleController>,
+    ),
+    String,
+> {
     let (scheme, role) = site_role(dep, site).map_err(|e| e.to_string())?;
     let ctx = SiteContext {
         dep,

@@ -19,8 +19,8 @@ use super::{condition, Component, EstopLatch, InputTrack, OutputCounters, Ramp};
 use crate::scheme::{RoleController, RoleSpec};
 use tandem_ipc::names::LinkEnd;
 use tandem_ipc::{
-    command_mode, flags, read_name, source, ControlRequest, DeviceDescriptor, Header,
-    JointCommand, JointState, Limits, TaskPacket, Validate, MAX_JOINTS,
+    command_mode, flags, read_name, source, ControlRequest, DeviceDescriptor, Header, JointCommand,
+    JointState, Limits, TaskPacket, Validate, MAX_JOINTS,
 };
 use tandem_runtime::ports::{drain, publish, ChannelKind, Ports, Pub, Sub};
 use tandem_runtime::status::StatusReporter;
@@ -162,7 +162,10 @@ impl Site {
                     .subscriber(&n.device_state(&d.name).map_err(err)?, ChannelKind::State)
                     .map_err(err)?,
                 cmd_pub: ports
-                    .publisher(&n.device_command(&d.name).map_err(err)?, ChannelKind::Command)
+                    .publisher(
+                        &n.device_command(&d.name).map_err(err)?,
+                        ChannelKind::Command,
+                    )
                     .map_err(err)?,
                 desc_sub: ports
                     .subscriber(
@@ -171,7 +174,11 @@ impl Site {
                     )
                     .map_err(err)?,
                 descriptor: None,
-                track: InputTrack::new(JointState::zeroed(), Limits::physical(s.dof), device_timeout),
+                track: InputTrack::new(
+                    JointState::zeroed(),
+                    Limits::physical(s.dof),
+                    device_timeout,
+                ),
                 component: Component::default(),
                 cmd: JointCommand::zeroed(),
                 seq: 0,
@@ -190,7 +197,10 @@ impl Site {
                     .subscriber(&n.plant_state(&p.name).map_err(err)?, ChannelKind::State)
                     .map_err(err)?,
                 cmd_pub: ports
-                    .publisher(&n.plant_command(&p.name).map_err(err)?, ChannelKind::Command)
+                    .publisher(
+                        &n.plant_command(&p.name).map_err(err)?,
+                        ChannelKind::Command,
+                    )
                     .map_err(err)?,
                 desc_sub: ports
                     .subscriber(
@@ -199,7 +209,11 @@ impl Site {
                     )
                     .map_err(err)?,
                 descriptor: None,
-                track: InputTrack::new(JointState::zeroed(), Limits::physical(s.dof), plant_timeout),
+                track: InputTrack::new(
+                    JointState::zeroed(),
+                    Limits::physical(s.dof),
+                    plant_timeout,
+                ),
                 component: Component::default(),
                 cmd: JointCommand::zeroed(),
                 seq: 0,
@@ -210,12 +224,18 @@ impl Site {
         let role_of = |site: &str| dep.site(site).map(|s| s.role.as_str()).unwrap_or("");
         let mut links_in = Vec::new();
         for slot in role.links_in {
-            for l in dep.links_into(site).filter(|l| role_of(&l.from) == slot.peer_role) {
+            for l in dep
+                .links_into(site)
+                .filter(|l| role_of(&l.from) == slot.peer_role)
+            {
                 let timeout = ms_to_ns(dep.link_delay_ms(&l.name) + dep.watchdog.teleop_margin_ms);
                 links_in.push(LinkRx {
                     name: l.name.clone(),
                     sub: ports
-                        .subscriber(&n.link(&l.name, LinkEnd::Rx).map_err(err)?, ChannelKind::Stream)
+                        .subscriber(
+                            &n.link(&l.name, LinkEnd::Rx).map_err(err)?,
+                            ChannelKind::Stream,
+                        )
                         .map_err(err)?,
                     track: InputTrack::new(
                         TaskPacket::zeroed(),
@@ -227,11 +247,17 @@ impl Site {
         }
         let mut links_out = Vec::new();
         for slot in role.links_out {
-            for l in dep.links_from(site).filter(|l| role_of(&l.to) == slot.peer_role) {
+            for l in dep
+                .links_from(site)
+                .filter(|l| role_of(&l.to) == slot.peer_role)
+            {
                 links_out.push(LinkTx {
                     name: l.name.clone(),
                     publ: ports
-                        .publisher(&n.link(&l.name, LinkEnd::Tx).map_err(err)?, ChannelKind::Stream)
+                        .publisher(
+                            &n.link(&l.name, LinkEnd::Tx).map_err(err)?,
+                            ChannelKind::Stream,
+                        )
                         .map_err(err)?,
                     limits: Limits::physical(0).with_channel_dims(slot.channel_dims),
                     seq: 0,
@@ -262,7 +288,11 @@ impl Site {
             out: SiteOut::default(),
             start_ns: None,
             outputs: OutputCounters::default(),
-            stall_ns: if stall_ns == u64::MAX { device_timeout } else { stall_ns },
+            stall_ns: if stall_ns == u64::MAX {
+                device_timeout
+            } else {
+                stall_ns
+            },
             stalls: 0,
             ramp: Ramp::new(dep.rate_hz),
             mismatch: None,
@@ -277,10 +307,7 @@ impl Site {
             EndpointKind::Device => "device",
             EndpointKind::Plant => "plant",
         };
-        let announced = j
-            .descriptor
-            .map(|d| read_name(&d.name))
-            .unwrap_or_default();
+        let announced = j.descriptor.map(|d| read_name(&d.name)).unwrap_or_default();
         let expect = match j.expect_task_dim {
             Some(d) => format!("{} joints, task dimension {d}", j.expect_dof),
             None => format!("{} joints", j.expect_dof),
@@ -319,7 +346,8 @@ impl Site {
             drain(&j.desc_sub, |d| {
                 if !descriptor_ok(d) {
                     j.bad_descriptors += 1;
-                } else if d.dof != j.expect_dof || j.expect_task_dim.is_some_and(|t| t != d.task_dim)
+                } else if d.dof != j.expect_dof
+                    || j.expect_task_dim.is_some_and(|t| t != d.task_dim)
                 {
                     j.bad_descriptors += 1;
                     self.mismatch.get_or_insert(Mismatch {
@@ -388,10 +416,20 @@ impl Site {
                 let (t, v) = if !active || i >= dof {
                     (0.0, 0.0)
                 } else if by_velocity {
-                    let v = condition(want.velocity[i] * scale, desc.qd_max[i], &mut o.non_finite, &mut o.clamped);
+                    let v = condition(
+                        want.velocity[i] * scale,
+                        desc.qd_max[i],
+                        &mut o.non_finite,
+                        &mut o.clamped,
+                    );
                     (0.0, v)
                 } else {
-                    let t = condition(want.torque[i] * scale, desc.torque_max[i], &mut o.non_finite, &mut o.clamped);
+                    let t = condition(
+                        want.torque[i] * scale,
+                        desc.torque_max[i],
+                        &mut o.non_finite,
+                        &mut o.clamped,
+                    );
                     (t, 0.0)
                 };
                 cmd.torque[i] = t;

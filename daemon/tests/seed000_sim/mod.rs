@@ -32,7 +32,7 @@ impl WmmPlant {
             v_re: [0.0; 11],
             f_ee: [0.0; 3],
             plant_fresh: true,
-            operator: tandem_ipc::OperatorPacket::zeroed(),
+            operator: tandem_ipc::TaskPacket::zeroed(),
             operator_fresh: false,
         };
         i.q_re.copy_from_slice(self.q.as_slice());

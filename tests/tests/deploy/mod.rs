@@ -318,7 +318,7 @@ impl Observer {
             streams.push((d.to_string(), s, StreamView::default()));
         }
         let s = ports
-            .subscriber(&n.plant_state().unwrap(), ChannelKind::State)
+            .subscriber(&n.plant_state("wmm").unwrap(), ChannelKind::State)
             .expect("plant state subscriber");
         streams.push(("plant".into(), s, StreamView::default()));
         Self {
