@@ -3,7 +3,7 @@
 use tandem_ipc::{source, write_name, ControlRequest, Header};
 use tandem_runtime::ports::{publish, ChannelKind, Ports};
 
-/// Sends `command` (one of [`control_command`]) with a reason on the deployment's control service.
+/// Sends `command` (one of [`tandem_ipc::control_command`]) with a reason on the deployment's control service.
 pub fn send(deployment: &str, command: u32, reason: &str) -> Result<(), String> {
     let ports = Ports::open(deployment, &format!("tandem-cli-{}", std::process::id()))
         .map_err(|e| e.to_string())?;

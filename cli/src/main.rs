@@ -19,6 +19,9 @@ struct Cli {
     cmd: Cmd,
 }
 
+// The doc comments below are clap's help text, plain text rather than markdown: `<file stem>`
+// and `[relay]` are meant literally.
+#[allow(rustdoc::invalid_html_tags, rustdoc::broken_intra_doc_links)]
 #[derive(Subcommand)]
 enum Cmd {
     /// Start a whole deployment (default: the embedded door-opening with T1 = 50 ms, T2 = 70 ms).

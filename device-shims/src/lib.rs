@@ -3,7 +3,7 @@
 //!
 //! A shim is the process that serves one local device: it owns the loop, the iceoryx2 ports, the
 //! descriptor announcement, the command watchdog and the device's safe state. A driver author
-//! implements only [`Driver`](driver::Driver) — open, read, write, safe, close — for their device
+//! implements only [`Driver`] — open, read, write, safe, close — for their device
 //! ([`sim`] has the simulated ones).
 
 pub mod driver;

@@ -1,7 +1,7 @@
 //! The tandem wire contract: every payload that crosses a process boundary, the service names
 //! built from a deployment name, and the validation a consumer applies before using a sample.
 //!
-//! Payloads are `#[repr(C)]`, `Copy` and [`ZeroCopySend`] with an explicit, versioned
+//! Payloads are `#[repr(C)]`, `Copy` and [`ZeroCopySend`](iceoryx2::prelude::ZeroCopySend) with an explicit, versioned
 //! `type_name`, so processes built separately (a C driver shim, a Rust controller) agree on the
 //! layout. Capacities are fixed ([`MAX_JOINTS`], [`MAX_TASK_DIM`], [`MAX_CHANNELS`]). Every payload
 //! starts with a [`Header`]: sequence number, the sender's monotonic timestamp, source id and

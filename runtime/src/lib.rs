@@ -1,9 +1,9 @@
-//! What every tandem process shares: the [`Clock`](clock::Clock), the absolute-deadline
-//! [`Pacer`](pacer::Pacer), per-process metrics, real-time set-up, the deployment config, the
+//! What every tandem process shares: the [`Clock`], the absolute-deadline
+//! [`Pacer`], per-process metrics, real-time set-up, the deployment config, the
 //! iceoryx2 port helpers, signal handling and the exit summary.
 //!
-//! A process's `main` parses arguments, loads the [`DeploymentConfig`](config::DeploymentConfig),
-//! opens its ports, then runs its cycle through [`run_loop`](cycle::run_loop): the runtime owns the
+//! A process's `main` parses arguments, loads the [`DeploymentConfig`],
+//! opens its ports, then runs its cycle through [`run_loop`]: the runtime owns the
 //! loop, the process owns only its step (copper-rs style).
 
 pub mod alloc;

@@ -4,7 +4,7 @@
 //!
 //! * [`config`]: the `[plant]` table (defaults = the seed-000 door-opening set-up).
 //! * [`sim`]: the rigid-body simulation and its integration scheme.
-//! * [`env`]: door, grasp impedance (eq. (7)), obstacle/collision (SAT), F/T sensor.
+//! * [`env`](mod@env): door, grasp impedance (eq. (7)), obstacle/collision (SAT), F/T sensor.
 //! * [`process`]: the cycle (commands, watchdog, safe state, publication).
 //! * [`reload`]: what SIGHUP changes in a running plant.
 
