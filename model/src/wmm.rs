@@ -24,13 +24,21 @@ use crate::frame::{rot_x, rot_y, Frame};
 use crate::gen3::{gen3_base_inertial, gen3_chain};
 use crate::mecanum::MecanumParams;
 
-/// Dimension of `q_re`.
-pub const WMM_NQ: usize = 10;
-/// Dimension of `v_re`.
-pub const WMM_NV: usize = 11;
-/// Columns of [`Wmm::regressor`]: platform body (10) + 7 arm links (70) + wheel spin inertia (1)
-/// + 11 viscous + 11 Coulomb.
-pub const WMM_PARAMS: usize = 10 + 70 + 1 + 22;
+pub mod layout;
+
+use layout::{
+    CHAIN_BODY_LINK, LINK_PARAMS, N_MA, N_MP, N_PARAM_LINKS, N_V, N_WHEELS, P_COULOMB_START,
+    P_LINKS_LEN, P_LINKS_START, P_VISCOUS_START, P_WHEEL_SPIN, QE_WHEELS_START, Q_MA_START,
+    Q_MP_START, Q_PHI, Q_X, Q_Y, V_MA_START, V_MP, V_MP_START,
+};
+
+/// Dimension of `q_re` ([`layout::N_Q`]).
+pub const WMM_NQ: usize = layout::N_Q;
+/// Dimension of `v_re` ([`layout::N_V`]).
+pub const WMM_NV: usize = layout::N_V;
+/// Columns of [`Wmm::regressor`]: platform body (10), 7 arm links (70), wheel spin inertia (1),
+/// 11 viscous, 11 Coulomb ([`layout::N_PARAMS`]; sections in [`layout`]).
+pub const WMM_PARAMS: usize = layout::N_PARAMS;
 /// Arm base position in the platform frame, m.
 pub const WMM_ARM_MOUNT_X_M: f64 = 0.0735;
 
@@ -112,15 +120,15 @@ impl Wmm {
             crate::chain::JointLimits::UNLIMITED,
         );
         let mut joints = [jx; 10];
-        joints[1] = jy;
-        joints[2] = jphi;
+        joints[Q_Y] = jy;
+        joints[Q_PHI] = jphi;
         let mut links = [Inertial::zero(); 10];
-        links[2] = body;
-        joints[3..].copy_from_slice(&arm.joints);
-        links[3..].copy_from_slice(&arm.links);
-        joints[3].origin = mount.compose(&arm.joints[0].origin);
+        links[CHAIN_BODY_LINK] = body;
+        joints[Q_MA_START..].copy_from_slice(&arm.joints);
+        links[Q_MA_START..].copy_from_slice(&arm.links);
+        joints[Q_MA_START].origin = mount.compose(&arm.joints[0].origin);
         let mut friction = [Friction::default(); 11];
-        friction[4..].copy_from_slice(&arm.friction);
+        friction[V_MA_START..].copy_from_slice(&arm.friction);
         Self {
             platform,
             arm,
@@ -139,10 +147,10 @@ impl Wmm {
     /// `S_q = blockdiag(P(φ), I₇)` (10×11): `q̇_re = S_q v_re`.
     pub fn s_q(&self, phi: f64) -> SMatrix<f64, 10, 11> {
         let mut s = SMatrix::<f64, 10, 11>::zeros();
-        s.fixed_view_mut::<3, 4>(0, 0)
+        s.fixed_view_mut::<N_MP, N_WHEELS>(Q_MP_START, V_MP_START)
             .copy_from(&self.platform.p_matrix(phi));
-        for i in 0..7 {
-            s[(3 + i, 4 + i)] = 1.0;
+        for i in 0..N_MA {
+            s[(Q_MA_START + i, V_MA_START + i)] = 1.0;
         }
         s
     }
@@ -150,7 +158,7 @@ impl Wmm {
     /// `Ṡ_q = blockdiag(Ṗ, 0)`.
     pub fn s_q_dot(&self, phi: f64, phi_dot: f64) -> SMatrix<f64, 10, 11> {
         let mut s = SMatrix::<f64, 10, 11>::zeros();
-        s.fixed_view_mut::<3, 4>(0, 0)
+        s.fixed_view_mut::<N_MP, N_WHEELS>(Q_MP_START, V_MP_START)
             .copy_from(&self.platform.p_dot(phi, phi_dot));
         s
     }
@@ -159,25 +167,26 @@ impl Wmm {
     pub fn s_ere(&self, phi: f64) -> SMatrix<f64, 14, 11> {
         let mut s = SMatrix::<f64, 14, 11>::zeros();
         s.fixed_view_mut::<10, 11>(0, 0).copy_from(&self.s_q(phi));
-        for i in 0..4 {
-            s[(10 + i, i)] = 1.0;
+        for i in 0..N_WHEELS {
+            s[(QE_WHEELS_START + i, V_MP_START + i)] = 1.0;
         }
         s
     }
 
     /// `q̇_re = S_q v_re`.
     pub fn q_dot(&self, q: &SVector<f64, 10>, v: &SVector<f64, 11>) -> SVector<f64, 10> {
-        let p = self.platform.p_matrix(q[2]);
-        let qd_mp = p * v.fixed_rows::<4>(0);
+        let p = self.platform.p_matrix(q[Q_PHI]);
+        let qd_mp = p * v.fixed_rows::<N_WHEELS>(V_MP_START);
         let mut qd = SVector::<f64, 10>::zeros();
-        qd.fixed_rows_mut::<3>(0).copy_from(&qd_mp);
-        qd.fixed_rows_mut::<7>(3).copy_from(&v.fixed_rows::<7>(4));
+        qd.fixed_rows_mut::<N_MP>(Q_MP_START).copy_from(&qd_mp);
+        qd.fixed_rows_mut::<N_MA>(Q_MA_START)
+            .copy_from(&v.fixed_rows::<N_MA>(V_MA_START));
         qd
     }
 
     /// Arm joint vector `q_ma`.
     pub fn q_ma(q: &SVector<f64, 10>) -> SVector<f64, 7> {
-        q.fixed_rows::<7>(3).into_owned()
+        q.fixed_rows::<N_MA>(Q_MA_START).into_owned()
     }
 
     /// Tool-point position `x_ee` in the world, m.
@@ -187,7 +196,7 @@ impl Wmm {
 
     /// Platform position `x_mp = (x, y)`, m.
     pub fn mp_position(q: &SVector<f64, 10>) -> Vector2<f64> {
-        Vector2::new(q[0], q[1])
+        Vector2::new(q[Q_X], q[Q_Y])
     }
 
     /// Unconstrained Jacobian `J_u = [J_mp, J_ma]` (3×10): `ẋ_ee = J_u q̇_re`.
@@ -198,15 +207,15 @@ impl Wmm {
 
     /// Eq. (8): `J_1re = [J_mp P, J_ma]` (3×11), `ẋ_ee = J_1re v_re`.
     pub fn j1(&self, q: &SVector<f64, 10>) -> SMatrix<f64, 3, 11> {
-        self.j_u(q) * self.s_q(q[2])
+        self.j_u(q) * self.s_q(q[Q_PHI])
     }
 
     /// Eq. (9): `J_2re = [J_p, 0]` (2×11), `ẋ_mp = J_2re v_re`, `J_p` = first two rows of P.
     pub fn j2(&self, q: &SVector<f64, 10>) -> SMatrix<f64, 2, 11> {
-        let p = self.platform.p_matrix(q[2]);
+        let p = self.platform.p_matrix(q[Q_PHI]);
         let mut j = SMatrix::<f64, 2, 11>::zeros();
-        j.fixed_view_mut::<2, 4>(0, 0)
-            .copy_from(&p.fixed_rows::<2>(0));
+        j.fixed_view_mut::<2, N_WHEELS>(0, V_MP_START)
+            .copy_from(&p.fixed_rows::<2>(Q_X));
         j
     }
 
@@ -220,7 +229,7 @@ impl Wmm {
             .jacobian_dot(&fr, &qd)
             .fixed_rows::<3>(0)
             .into_owned();
-        jud * self.s_q(q[2]) + ju * self.s_q_dot(q[2], qd[2])
+        jud * self.s_q(q[Q_PHI]) + ju * self.s_q_dot(q[Q_PHI], qd[Q_PHI])
     }
 
     /// `J̇_1re v_re`: the velocity-product part of `ẍ_ee`.
@@ -231,10 +240,10 @@ impl Wmm {
     /// `J̇_2re` along `v_re`.
     pub fn j2_dot(&self, q: &SVector<f64, 10>, v: &SVector<f64, 11>) -> SMatrix<f64, 2, 11> {
         let qd = self.q_dot(q, v);
-        let pd = self.platform.p_dot(q[2], qd[2]);
+        let pd = self.platform.p_dot(q[Q_PHI], qd[Q_PHI]);
         let mut j = SMatrix::<f64, 2, 11>::zeros();
-        j.fixed_view_mut::<2, 4>(0, 0)
-            .copy_from(&pd.fixed_rows::<2>(0));
+        j.fixed_view_mut::<2, N_WHEELS>(0, V_MP_START)
+            .copy_from(&pd.fixed_rows::<2>(Q_X));
         j
     }
 
@@ -249,9 +258,9 @@ impl Wmm {
     pub fn mass_matrix(&self, q: &SVector<f64, 10>) -> SMatrix<f64, 11, 11> {
         let fr = self.chain.frames(q);
         let mu = self.chain.mass_matrix(&fr);
-        let s = self.s_q(q[2]);
+        let s = self.s_q(q[Q_PHI]);
         let mut m = s.transpose() * mu * s;
-        for i in 0..4 {
+        for i in V_MP {
             m[(i, i)] += self.platform.wheel_spin_inertia;
         }
         m
@@ -267,15 +276,15 @@ impl Wmm {
         let qd = self.q_dot(q, v);
         let mu = self.chain.mass_matrix(&fr);
         let cu = self.chain.coriolis_matrix(&fr, &qd);
-        let s = self.s_q(q[2]);
-        let sd = self.s_q_dot(q[2], qd[2]);
+        let s = self.s_q(q[Q_PHI]);
+        let sd = self.s_q_dot(q[Q_PHI], qd[Q_PHI]);
         s.transpose() * (mu * sd + cu * s)
     }
 
     /// Eq. (11): `G_re = S_ereᵀ G_ere`.
     pub fn gravity(&self, q: &SVector<f64, 10>) -> SVector<f64, 11> {
         let fr = self.chain.frames(q);
-        self.s_q(q[2]).transpose() * self.chain.gravity_torque(&fr)
+        self.s_q(q[Q_PHI]).transpose() * self.chain.gravity_torque(&fr)
     }
 
     /// Eq. (11): `E_re = S_ereᵀ E_ere = I₁₁` — all eleven inputs are motor torques.
@@ -304,14 +313,14 @@ impl Wmm {
     ) -> SVector<f64, 11> {
         let fr = self.chain.frames(q);
         let qd = self.q_dot(q, v);
-        let s = self.s_q(q[2]);
-        let sd = self.s_q_dot(q[2], qd[2]);
+        let s = self.s_q(q[Q_PHI]);
+        let sd = self.s_q_dot(q[Q_PHI], qd[Q_PHI]);
         let au = s * a + sd * v;
         let tau_u = self
             .chain
             .modified_rnea(&fr, &qd, &qd, &au, &BaseMotion::default(), true);
         let mut tau = s.transpose() * tau_u;
-        for i in 0..4 {
+        for i in V_MP {
             tau[i] += self.platform.wheel_spin_inertia * a[i];
         }
         tau
@@ -351,17 +360,23 @@ impl Wmm {
             + self.friction_torque(v, v)
             + self.j1(q).transpose() * f_ee;
         let m = self.mass_matrix(q);
-        let maa = m.fixed_view::<7, 7>(4, 4).into_owned();
-        let mam = m.fixed_view::<7, 4>(4, 0).into_owned();
-        let rhs = tau_arm - bias.fixed_rows::<7>(4) - mam * wheel_acc;
+        let maa = m
+            .fixed_view::<N_MA, N_MA>(V_MA_START, V_MA_START)
+            .into_owned();
+        let mam = m
+            .fixed_view::<N_MA, N_WHEELS>(V_MA_START, V_MP_START)
+            .into_owned();
+        let rhs = tau_arm - bias.fixed_rows::<N_MA>(V_MA_START) - mam * wheel_acc;
         let chol = Cholesky::new(maa).ok_or(ModelError::Singular {
             what: "WMM arm mass matrix",
         })?;
         let acc_arm = chol.solve(&rhs);
         let mut vd = SVector::<f64, 11>::zeros();
-        vd.fixed_rows_mut::<4>(0).copy_from(wheel_acc);
-        vd.fixed_rows_mut::<7>(4).copy_from(&acc_arm);
-        let tau_w: Vector4<f64> = m.fixed_view::<4, 11>(0, 0) * vd + bias.fixed_rows::<4>(0);
+        vd.fixed_rows_mut::<N_WHEELS>(V_MP_START)
+            .copy_from(wheel_acc);
+        vd.fixed_rows_mut::<N_MA>(V_MA_START).copy_from(&acc_arm);
+        let tau_w: Vector4<f64> = m.fixed_view::<N_WHEELS, N_V>(V_MP_START, 0) * vd
+            + bias.fixed_rows::<N_WHEELS>(V_MP_START);
         Ok((vd, tau_w))
     }
 
@@ -370,8 +385,8 @@ impl Wmm {
     pub fn terms(&self, q: &SVector<f64, 10>, v: &SVector<f64, 11>) -> WmmTerms {
         let fr = self.chain.frames(q);
         let qd = self.q_dot(q, v);
-        let s = self.s_q(q[2]);
-        let sd = self.s_q_dot(q[2], qd[2]);
+        let s = self.s_q(q[Q_PHI]);
+        let sd = self.s_q_dot(q[Q_PHI], qd[Q_PHI]);
         let ju = self.chain.position_jacobian(&fr);
         let jud = self
             .chain
@@ -382,7 +397,7 @@ impl Wmm {
         let mu = self.chain.mass_matrix(&fr);
         let cu = self.chain.coriolis_matrix(&fr, &qd);
         let mut m = s.transpose() * mu * s;
-        for i in 0..4 {
+        for i in V_MP {
             m[(i, i)] += self.platform.wheel_spin_inertia;
         }
         WmmTerms {
@@ -401,22 +416,23 @@ impl Wmm {
     /// True parameter vector in the layout of [`Wmm::regressor`].
     pub fn parameters(&self) -> SVector<f64, WMM_PARAMS> {
         let mut p = SVector::<f64, WMM_PARAMS>::zeros();
-        for i in 0..8 {
-            p.fixed_rows_mut::<10>(10 * i)
-                .copy_from(&self.chain.links[2 + i].parameters());
+        for i in 0..N_PARAM_LINKS {
+            p.fixed_rows_mut::<LINK_PARAMS>(P_LINKS_START + LINK_PARAMS * i)
+                .copy_from(&self.chain.links[CHAIN_BODY_LINK + i].parameters());
         }
-        p[80] = self.platform.wheel_spin_inertia;
-        for i in 0..11 {
-            p[81 + i] = self.friction[i].viscous;
-            p[92 + i] = self.friction[i].coulomb;
+        p[P_WHEEL_SPIN] = self.platform.wheel_spin_inertia;
+        for i in 0..N_V {
+            p[P_VISCOUS_START + i] = self.friction[i].viscous;
+            p[P_COULOMB_START + i] = self.friction[i].coulomb;
         }
         p
     }
 
-    /// Eq. (16) without the impedance terms: `Y_re(q, v_re, v, a) θ_re = M_re a + C_re v + G_re
-    /// + F_f,re`, `v_re` actual, `v`, `a` reference. Layout: platform body (cols 0..10, about the
-    /// platform origin), arm links 1..7 (10..80), wheel spin inertia (80), viscous (81..92),
-    /// Coulomb (92..103). Of the platform's 10 only `m, m·cx, m·cy, Izz` act on planar motion.
+    /// Eq. (16) without the impedance terms: `Y_re(q, v_re, v, a) θ_re = M_re a + C_re v +
+    /// G_re + F_f,re`, `v_re` actual, `v`, `a` reference. Layout ([`layout`]): platform body
+    /// (cols 0..10, about the platform origin), arm links 1..7 (10..80), wheel spin inertia (80),
+    /// viscous (81..92), Coulomb (92..103). Of the platform's 10 only `m, m·cx, m·cy, Izz` act on
+    /// planar motion.
     pub fn regressor(
         &self,
         q: &SVector<f64, 10>,
@@ -426,11 +442,11 @@ impl Wmm {
     ) -> Result<SMatrix<f64, 11, WMM_PARAMS>, ModelError> {
         let fr = self.chain.frames(q);
         let qd = self.q_dot(q, v_actual);
-        let s = self.s_q(q[2]);
-        let sd = self.s_q_dot(q[2], qd[2]);
+        let s = self.s_q(q[Q_PHI]);
+        let sd = self.s_q_dot(q[Q_PHI], qd[Q_PHI]);
         let vu = s * v;
         let au = s * a + sd * v;
-        let mut yu = SMatrix::<f64, 10, 80>::zeros();
+        let mut yu = SMatrix::<f64, 10, P_LINKS_LEN>::zeros();
         self.chain.link_regressor_into(
             &fr,
             &qd,
@@ -438,19 +454,19 @@ impl Wmm {
             &au,
             &BaseMotion::default(),
             true,
-            2,
+            CHAIN_BODY_LINK,
             &mut yu,
             0,
         )?;
         let mut y = SMatrix::<f64, 11, WMM_PARAMS>::zeros();
-        y.fixed_view_mut::<11, 80>(0, 0)
+        y.fixed_view_mut::<11, P_LINKS_LEN>(0, P_LINKS_START)
             .copy_from(&(s.transpose() * yu));
-        for i in 0..4 {
-            y[(i, 80)] = a[i];
+        for i in V_MP {
+            y[(i, P_WHEEL_SPIN)] = a[i];
         }
-        for i in 0..11 {
-            y[(i, 81 + i)] = v[i];
-            y[(i, 92 + i)] = coulomb_sign(v_actual[i]);
+        for i in 0..N_V {
+            y[(i, P_VISCOUS_START + i)] = v[i];
+            y[(i, P_COULOMB_START + i)] = coulomb_sign(v_actual[i]);
         }
         Ok(y)
     }

@@ -3,6 +3,7 @@
 
 use crate::config::{ContactConfig, DoorConfig, FtSensorConfig, ObstacleConfig};
 use nalgebra::{Vector2, Vector3};
+use tandem_model::wmm::layout::{Q_PHI, Q_X, Q_Y};
 
 /// Smoothed sign for Coulomb friction: `tanh(v / v_s)`.
 #[inline]
@@ -280,11 +281,12 @@ impl Obstacle {
         }
     }
 
+    /// The platform's footprint at `pose` = `q_mp` (x, y, φ; indexed like `q_re`).
     pub fn footprint(&self, pose: &[f64; 3]) -> Rect {
         Rect {
-            center: Vector2::new(pose[0], pose[1]),
+            center: Vector2::new(pose[Q_X], pose[Q_Y]),
             half: self.footprint_half,
-            yaw: pose[2],
+            yaw: pose[Q_PHI],
         }
     }
 

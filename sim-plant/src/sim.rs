@@ -38,6 +38,9 @@ use crate::config::{PlantConfig, WheelMode};
 use crate::env::{smooth_sign, Door, FtSensor, Grasp, Obstacle};
 use nalgebra::{SVector, Vector3, Vector4};
 use tandem_model::gen3::GEN3_EFFORT_LIMITS;
+use tandem_model::wmm::layout::{
+    N_MA, N_WHEELS, Q_MA_START, Q_PHI, Q_X, Q_Y, V_MA_START, V_MP_START,
+};
 use tandem_model::{ModelError, Wmm};
 
 /// The plant's inputs for one cycle, already validated and clamped.
@@ -144,9 +147,9 @@ impl Plant {
         }
     }
 
-    /// Platform pose (x, y, φ).
+    /// Platform pose (x, y, φ): `q_mp`, indexed like `q_re` (`Q_X`, `Q_Y`, `Q_PHI`).
     pub fn base_pose(&self) -> [f64; 3] {
-        [self.q[0], self.q[1], self.q[2]]
+        [self.q[Q_X], self.q[Q_Y], self.q[Q_PHI]]
     }
 
     /// True if every state entry is finite.
@@ -157,14 +160,17 @@ impl Plant {
 
     /// Gravity compensation torque of the arm at the current state (safe state hold), N·m.
     pub fn arm_gravity(&self) -> SVector<f64, 7> {
-        self.model.gravity(&self.q).fixed_rows::<7>(4).into_owned()
+        self.model
+            .gravity(&self.q)
+            .fixed_rows::<N_MA>(V_MA_START)
+            .into_owned()
     }
 
     /// Arm friction torque at the current state.
     fn arm_friction(&self) -> SVector<f64, 7> {
         let c = &self.cfg;
         SVector::<f64, 7>::from_fn(|i, _| {
-            let w = self.v[4 + i];
+            let w = self.v[V_MA_START + i];
             c.arm_viscous[i] * w + c.arm_coulomb[i] * smooth_sign(w, c.coulomb_velocity)
         })
     }
@@ -174,7 +180,7 @@ impl Plant {
         let lim = arm_limits();
         SVector::<f64, 7>::from_fn(|i, _| match lim[i] {
             Some(l) => {
-                let (q, w) = (self.q[3 + i], self.v[4 + i]);
+                let (q, w) = (self.q[Q_MA_START + i], self.v[V_MA_START + i]);
                 let near_hi = q > l - self.cfg.limit_zone_rad && w > 0.0;
                 let near_lo = q < -l + self.cfg.limit_zone_rad && w < 0.0;
                 if near_hi || near_lo {
@@ -224,7 +230,8 @@ impl Plant {
         let vd = match self.cfg.wheel_mode {
             WheelMode::Velocity => {
                 let tw = self.cfg.wheel_time_constant_s;
-                let acc = Vector4::from_fn(|i, _| (input.wheel_speed[i] - self.v[i]) / tw);
+                let acc =
+                    Vector4::from_fn(|i, _| (input.wheel_speed[i] - self.v[V_MP_START + i]) / tw);
                 let (vd, tw_out) = self.model.forward_dynamics_prescribed_wheels(
                     &self.q, &self.v, &acc, &tau_arm, &self.f_ee,
                 )?;
@@ -234,12 +241,13 @@ impl Plant {
             WheelMode::Torque => {
                 let mut tau = SVector::<f64, 11>::zeros();
                 let tmax = self.cfg.wheel_torque_max_nm;
-                for i in 0..4 {
-                    tau[i] = input.wheel_torque[i].clamp(-tmax, tmax)
-                        - self.cfg.wheel_viscous * self.v[i];
-                    self.wheel_torque[i] = tau[i];
+                for i in 0..N_WHEELS {
+                    let k = V_MP_START + i;
+                    tau[k] = input.wheel_torque[i].clamp(-tmax, tmax)
+                        - self.cfg.wheel_viscous * self.v[k];
+                    self.wheel_torque[i] = tau[k];
                 }
-                tau.fixed_rows_mut::<7>(4).copy_from(&tau_arm);
+                tau.fixed_rows_mut::<N_MA>(V_MA_START).copy_from(&tau_arm);
                 self.model
                     .forward_dynamics(&self.q, &self.v, &tau, &self.f_ee)?
             }
@@ -256,8 +264,8 @@ impl Plant {
         let qd = self.model.q_dot(&self.q, &self.v);
         let prev_pose = self.base_pose();
         self.q += qd * h;
-        for i in 0..4 {
-            self.wheel_angle[i] += self.v[i] * h;
+        for i in 0..N_WHEELS {
+            self.wheel_angle[i] += self.v[V_MP_START + i] * h;
         }
         self.enforce_limits();
         self.resolve_collision(&prev_pose);
@@ -276,17 +284,17 @@ impl Plant {
         let lim = arm_limits();
         for (i, l) in lim.iter().enumerate() {
             if let Some(l) = l {
-                let q = &mut self.q[3 + i];
+                let q = &mut self.q[Q_MA_START + i];
                 if *q > *l {
                     *q = *l;
-                    if self.v[4 + i] > 0.0 {
-                        self.v[4 + i] = 0.0;
+                    if self.v[V_MA_START + i] > 0.0 {
+                        self.v[V_MA_START + i] = 0.0;
                         self.limit_hits += 1;
                     }
                 } else if *q < -*l {
                     *q = -*l;
-                    if self.v[4 + i] < 0.0 {
-                        self.v[4 + i] = 0.0;
+                    if self.v[V_MA_START + i] < 0.0 {
+                        self.v[V_MA_START + i] = 0.0;
                         self.limit_hits += 1;
                     }
                 }
@@ -299,14 +307,15 @@ impl Plant {
         let hit = self.obstacle.check(&pose);
         self.obstacle.record(hit);
         if let Some((n, depth)) = hit {
-            self.q[0] += n.x * depth;
-            self.q[1] += n.y * depth;
-            let qd_mp = self.model.platform.p_matrix(self.q[2]) * self.v.fixed_rows::<4>(0);
+            self.q[Q_X] += n.x * depth;
+            self.q[Q_Y] += n.y * depth;
+            let qd_mp = self.model.platform.p_matrix(self.q[Q_PHI])
+                * self.v.fixed_rows::<N_WHEELS>(V_MP_START);
             let vn = qd_mp.x * n.x + qd_mp.y * n.y;
             if vn < 0.0 {
                 let qd_new = Vector3::new(qd_mp.x - vn * n.x, qd_mp.y - vn * n.y, qd_mp.z);
-                let w = self.model.platform.inverse_world(self.q[2], &qd_new);
-                self.v.fixed_rows_mut::<4>(0).copy_from(&w);
+                let w = self.model.platform.inverse_world(self.q[Q_PHI], &qd_new);
+                self.v.fixed_rows_mut::<N_WHEELS>(V_MP_START).copy_from(&w);
             }
         }
         if self.obstacle.in_collision {
