@@ -5,7 +5,7 @@
 //! `𝓜 = M + JᵀM_*J` and `𝓒 = C + Jᵀ(M_*J̇ + D_*J)`, `𝓜̇ − 2𝓒 = (Ṁ − 2C) + (J̇ᵀM_*J − JᵀM_*J̇)
 //! − 2JᵀD_*J`: skew-symmetric only when the damping is zero. In general
 //! `xᵀ(𝓜̇ − 2𝓒)x = −2 (Jx)ᵀ D_* (Jx) ≤ 0`, which is all the Lyapunov argument (22)–(23) needs
-//! (tested in `tests/misc.rs`).
+//! (tested in `tests/all/misc.rs`).
 //!
 //! Config accepts each of `m`, `d`, `k` either as one number (isotropic, as Table II lists
 //! scalar gains) or as a list of exactly `D` numbers; anything else is refused with a message

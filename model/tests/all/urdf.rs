@@ -4,7 +4,7 @@ use nalgebra::SVector;
 use tandem_model::urdf::{chain_from_urdf_str, gen3_from_urdf_str};
 use tandem_model::*;
 
-const URDF: &str = include_str!("../../config/urdf/gen3.urdf");
+const URDF: &str = include_str!("../../../config/urdf/gen3.urdf");
 
 #[test]
 fn loaded_gen3_equals_builtin_chain() {

@@ -1,8 +1,6 @@
 //! Property tests of the link in stepped time (1 ms steps, one sample per step, pop all due).
 
-mod common;
-
-use common::{run, Out, MS, S};
+use crate::common::{run, Out, MS, S};
 use proptest::prelude::*;
 use tandem_relay::{
     DirectionConfig, Distribution, JitterConfig, Link, LossConfig, ProbabilityConfig,

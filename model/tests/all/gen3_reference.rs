@@ -27,7 +27,7 @@ fn v7(x: &[f64]) -> SVector<f64, 7> {
 
 #[test]
 fn gen3_matches_independent_reference() {
-    let text = include_str!("data/gen3_reference.json");
+    let text = include_str!("../data/gen3_reference.json");
     let r: Reference = serde_json::from_str(text).unwrap();
     assert!(r.cases.len() >= 5);
     let c = gen3_chain();

@@ -2,9 +2,7 @@
 //! differences; M SPD; Ṁ − 2C skew; CRBA vs Newton–Euler; regressor vs RNEA; FD inverts RNEA;
 //! moving-base RNEA vs the WMM's unified chain; DH vs URDF FK.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use nalgebra::{SMatrix, SVector, Vector3};
 use proptest::prelude::*;
 use tandem_model::frame::rot_z;

@@ -2,9 +2,7 @@
 //! regressor, forward dynamics, prescribed wheels, the task-priority identities of the
 //! supplementary (8)–(11), and the platform-only model against robots.md's base dynamics.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use nalgebra::{SMatrix, SVector, Vector3, Vector4};
 use proptest::prelude::*;
 use tandem_model::*;

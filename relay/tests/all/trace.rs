@@ -1,8 +1,6 @@
 //! Delay traces: parser (good files, bad lines with line numbers, fuzz) and replay through a link.
 
-mod common;
-
-use common::{run, MS, S};
+use crate::common::{run, MS, S};
 use proptest::prelude::*;
 use tandem_relay::{
     parse_trace, ConfigError, DirectionConfig, Link, ProfileConfig, Trace, TraceErrorKind,

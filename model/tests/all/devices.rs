@@ -1,9 +1,7 @@
 //! Phantom Premium 1.5A and Quanser pantograph: J, J̇, ∇H vs finite differences; M SPD;
 //! Ṁ − 2C skew; regressor; forward dynamics inverts the model.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use nalgebra::{Matrix2, Matrix3, SMatrix, Vector2, Vector3};
 use proptest::prelude::*;
 use tandem_model::manip::{gradient_from_partials2, gradient_from_partials3, manipulability2};

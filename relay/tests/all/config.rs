@@ -1,8 +1,6 @@
 //! Configuration: TOML schema, defaults, and validation errors that name the field.
 
-mod common;
-
-use common::{MS, S};
+use crate::common::{MS, S};
 use proptest::prelude::*;
 use tandem_relay::{
     Direction, DirectionConfig, Distribution, JitterConfig, Link, LossConfig, ProbabilityConfig,
