@@ -1,9 +1,7 @@
 //! Configuration: TOML schema (one hop per `[[link]]`, earlier `[relay.t1]`/`[relay.t2]` files
 //! migrated), defaults, seeds, and validation errors that name the link and the field.
 
-mod common;
-
-use common::{MS, S};
+use crate::common::{MS, S};
 use proptest::prelude::*;
 use tandem_relay::{
     DirectionConfig, Distribution, JitterConfig, Link, LinkImpairments, LossConfig,
