@@ -31,6 +31,11 @@
 #define tandem_NAME_LEN 32
 
 /**
+ * Length of a joint name in a [`DeviceDescriptor`] (NUL-padded UTF-8).
+ */
+#define tandem_JOINT_NAME_LEN 24
+
+/**
  * The sender vouches for the content (its inputs were fresh and its state active).
  */
 #define tandem_VALID (1 << 0)
@@ -55,12 +60,16 @@
  */
 #define tandem_DUPLICATE (1 << 4)
 
-#define tandem_DAEMON_LOCAL 1
-
-#define tandem_DAEMON_REMOTE 2
+/**
+ * `tandemd`: kind byte; the instance is the site's index in the deployment file.
+ */
+#define tandem_DAEMON 1
 
 #define tandem_RELAY 3
 
+/**
+ * `tandem-plant`: kind byte; the instance is the plant's index in the deployment file.
+ */
 #define tandem_PLANT 4
 
 #define tandem_RECORDER 5
@@ -221,28 +230,6 @@ struct tandem_TaskSignal {
 };
 
 /**
- * Operator site → robot site (delayed by T1): channel 0 = device 1 (x̃_1lo, x̃̇_1lo, f̃_1h),
- * channel 1 = device 2 (x̃_2lo, x̃̇_2lo, f̃_2h).
- */
-struct tandem_OperatorPacket {
-  struct tandem_Header header;
-  uint32_t channel_count;
-  uint32_t _reserved;
-  struct tandem_TaskSignal channels[tandem_MAX_CHANNELS];
-};
-
-/**
- * Robot site → operator site (delayed by T2): channel 0 = EE (x̃_ee, x̃̇_ee, f̃_ee),
- * channel 1 = MP (x̃_mp, x̃̇_mp, f = J_2re J_1re† Υ1 f̃_ee term of (49) when used).
- */
-struct tandem_RobotPacket {
-  struct tandem_Header header;
-  uint32_t channel_count;
-  uint32_t _reserved;
-  struct tandem_TaskSignal channels[tandem_MAX_CHANNELS];
-};
-
-/**
  * What a shim (or the plant) announces about its device: the contract a controller checks
  * before it activates the device's law.
  */
@@ -276,6 +263,11 @@ struct tandem_DeviceDescriptor {
   double q_max[tandem_MAX_JOINTS];
   double qd_max[tandem_MAX_JOINTS];
   double torque_max[tandem_MAX_JOINTS];
+  /**
+   * NUL-padded joint names, `dof` of them (e.g. `gen3_joint_1`), so a consumer can check it
+   * is driving the joints it thinks it is.
+   */
+  uint8_t joint_names[tandem_MAX_JOINTS][tandem_JOINT_NAME_LEN];
 };
 
 /**
@@ -379,15 +371,14 @@ struct tandem_ControlRequest {
 };
 
 /**
- * A runtime change of one relay direction (`tandem relay set`). NaN fields keep their value.
+ * A runtime change of one relay hop (`tandem relay set`). NaN fields keep their value.
  */
 struct tandem_RelaySet {
   struct tandem_Header header;
   /**
-   * 1 = T1 (operator→robot), 2 = T2 (robot→operator).
+   * NUL-padded name of the link (`[[link]] name`, e.g. `t1`).
    */
-  uint32_t direction;
-  uint32_t _reserved;
+  uint8_t link[tandem_NAME_LEN];
   /**
    * New constant delay, ms (NaN: unchanged).
    */

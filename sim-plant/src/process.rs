@@ -255,7 +255,10 @@ pub fn fill_state(p: &mut Plant, s: &mut JointState, measured_f: &nalgebra::Vect
 pub struct PlantProcess {
     pub plant: Plant,
     pub gate: CommandGate,
-    _descriptor_pub: Pub<DeviceDescriptor>,
+    descriptor_pub: Pub<DeviceDescriptor>,
+    /// Re-announced at every housekeeping (10 Hz), as the shims do: iceoryx2 hands its history
+    /// to a late subscriber only when the publisher next publishes.
+    descriptor: DeviceDescriptor,
     state_pub: Pub<JointState>,
     truth_pub: Pub<GroundTruth>,
     command_sub: Sub<JointCommand>,
@@ -287,15 +290,9 @@ impl PlantProcess {
                 ChannelKind::Latched,
             )
             .map_err(e)?;
-        publish(
-            &desc_pub,
-            &descriptor(
-                &plant,
-                source_id,
-                rate_hz,
-                tandem_runtime::clock::monotonic_ns(),
-            ),
-        );
+        let now = tandem_runtime::clock::monotonic_ns();
+        let desc = descriptor(&plant, source_id, rate_hz, now);
+        publish(&desc_pub, &desc);
         let state_pub = ports
             .publisher(&n.plant_state(id.name).map_err(s)?, ChannelKind::State)
             .map_err(e)?;
@@ -317,7 +314,8 @@ impl PlantProcess {
         Ok(Self {
             plant,
             gate,
-            _descriptor_pub: desc_pub,
+            descriptor_pub: desc_pub,
+            descriptor: desc,
             state_pub,
             truth_pub,
             command_sub,
@@ -334,6 +332,12 @@ impl PlantProcess {
 
 impl CycleTask for PlantProcess {
     fn step(&mut self, c: &Cycle, m: &mut LoopMetrics) -> LoopControl {
+        // 0. the descriptor once more in the first cycle, for the subscribers that connected
+        // since `open` (before the first state they can check), then at every housekeeping
+        if self.seq == 0 {
+            self.descriptor.header.stamp_ns = c.now_ns;
+            publish(&self.descriptor_pub, &self.descriptor);
+        }
         // 1. commands and watchdog
         let gate = &mut self.gate;
         let received = drain(&self.command_sub, |cmd| gate.accept(cmd, c.now_ns, m));
@@ -394,6 +398,9 @@ impl CycleTask for PlantProcess {
         r.extra[1] = self.plant.obstacle.collisions as f64;
         r.extra[2] = self.plant.f_ee.norm();
         self.status.publish(c.now_ns, m, overruns);
+        self.descriptor.header.seq += 1;
+        self.descriptor.header.stamp_ns = c.now_ns;
+        publish(&self.descriptor_pub, &self.descriptor);
         LoopControl::Continue
     }
 }

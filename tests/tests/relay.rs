@@ -63,7 +63,7 @@ fn runtime_change_of_t1_takes_effect_and_order_is_preserved() {
     assert!(out.status.success(), "{r:#}");
     let relay = &process(&r, "tandem-relay")["summary"]["extra"];
     assert_eq!(relay["runtime_changes"], 1, "{relay:#}");
-    assert_eq!(relay["t1_final_delay_ms"], 80.0);
+    assert_eq!(relay["t1"]["final_delay_ms"], 80.0);
     // measured T1 covers both regimes: min near 50 ms, max near 80 ms; T2 untouched
     let t1 = &relay["t1"]["measured_delay_ms"];
     assert!(

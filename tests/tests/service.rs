@@ -315,7 +315,7 @@ fn notify_reload_and_safe_stop_of_shims_relay_and_operator_site() {
     let summaries: Vec<serde_json::Value> = procs.into_iter().rev().map(Service::stop).collect();
     // the valid reload's values survived the refused one
     let (relay, shims) = (&summaries[1], &summaries[2..]);
-    assert_eq!(relay["extra"]["t1_final_delay_ms"], 60.0, "{relay:#}");
+    assert_eq!(relay["extra"]["t1"]["final_delay_ms"], 60.0, "{relay:#}");
     for s in shims {
         assert_eq!(s["extra"]["watchdog"]["timeout_ns"], 6_000_000, "{s:#}");
     }
