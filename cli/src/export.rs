@@ -44,7 +44,7 @@ pub fn list_file(path: &Path) -> Result<Vec<ChannelInfo>, String> {
     Ok(list(&c))
 }
 
-/// Resolves `channel` (a full topic or its tail after the deployment, `plant/state`).
+/// Resolves `channel` (a full topic or its tail after the deployment, `plant/wmm/state`).
 pub fn resolve(c: &Contents, channel: &str) -> Result<String, String> {
     if c.counts.contains_key(channel) {
         return Ok(channel.to_owned());

@@ -52,7 +52,7 @@ enum Cmd {
     Export {
         /// The MCAP file (`tandem up --record`).
         file: PathBuf,
-        /// Channel: full service name or its tail (`plant/state`, `teleop/t1/rx`).
+        /// Channel: full service name or its tail (`plant/wmm/state`, `teleop/t1/rx`).
         #[arg(long)]
         channel: Option<String>,
         /// CSV output file (default: stdout).

@@ -5,8 +5,8 @@
 //! - x_lo, f_h: `teleop/t1/tx` (what the operator site sends, before the delay): channel 0 =
 //!   x̃_1lo, f̃_1h; channel 1 = x̃_2lo.
 //! - x_re, f_ee: `teleop/t2/tx`: channel 0 = x̃_ee, x̃̇_ee, f̃_ee; channel 1 = x̃_mp, x̃̇_mp.
-//! - EE / MP trajectories, door angle, collisions: `plant/truth`.
-//! - H = det(J_ma J_maᵀ): from the arm joints of `plant/state` (tandem_model).
+//! - EE / MP trajectories, door angle, collisions: `plant/wmm/truth`.
+//! - H = det(J_ma J_maᵀ): from the arm joints of `plant/wmm/state` (tandem_model).
 //! - k_p, k_f: the gain profile named in the recorded deployment.
 //!
 //! Table III's indicators (Sec. VI-C): χ_p = max ‖k_p x_lo − x_re‖ / ‖ẋ_re‖ (s) and
@@ -342,8 +342,8 @@ const TOPICS: [&str; 6] = [
     "teleop/t2/tx",
     "teleop/t1/rx",
     "teleop/t2/rx",
-    "plant/truth",
-    "plant/state",
+    "plant/wmm/truth",
+    "plant/wmm/state",
 ];
 
 fn push(s: &mut Series, t: f64, v: Option<Vec<f64>>) {
@@ -378,13 +378,13 @@ impl Signals {
             push(&mut self.delay_t1, t, Some(delay));
         } else if is_topic(topic, "teleop/t2/rx") {
             push(&mut self.delay_t2, t, Some(delay));
-        } else if is_topic(topic, "plant/truth") {
+        } else if is_topic(topic, "plant/wmm/truth") {
             push(&mut self.ee_true, t, numbers(v, "/x_ee"));
             push(&mut self.mp_true, t, numbers(v, "/mp_pose"));
             push(&mut self.door, t, number(v, "/door_angle").map(|a| vec![a]));
             push(&mut self.contact, t, numbers(v, "/contact_force"));
             self.collisions = v.pointer("/collisions").and_then(Value::as_u64);
-        } else if is_topic(topic, "plant/state") {
+        } else if is_topic(topic, "plant/wmm/state") {
             let h = numbers(v, "/q").and_then(|q| manipulability(wmm, &q));
             push(&mut self.h, t, h.map(|h| vec![h]));
         }
@@ -728,7 +728,7 @@ fn report(rec: &Contents, sig: Signals, file: &str, out_dir: &Path) -> Result<Re
             panels,
         )?;
     } else {
-        notes.push("no plant/truth: no trajectories, door, collisions".into());
+        notes.push("no plant/wmm/truth: no trajectories, door, collisions".into());
     }
     // Figs. 4/7: manipulability
     if !h.is_empty() {

@@ -80,7 +80,7 @@ impl PayloadKind {
 /// One channel to record.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ChannelSpec {
-    /// Full service name, the MCAP topic (`tandem/<deployment>/plant/state`).
+    /// Full service name, the MCAP topic (`tandem/<deployment>/plant/wmm/state`).
     pub topic: String,
     pub payload: PayloadKind,
     /// QoS class the channel is opened with (must match the publishers').

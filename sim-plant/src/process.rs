@@ -335,6 +335,7 @@ impl CycleTask for PlantProcess {
         // 0. the descriptor once more in the first cycle, for the subscribers that connected
         // since `open` (before the first state they can check), then at every housekeeping
         if self.seq == 0 {
+            self.descriptor.header.seq += 1;
             self.descriptor.header.stamp_ns = c.now_ns;
             publish(&self.descriptor_pub, &self.descriptor);
         }

@@ -251,7 +251,7 @@ fn every_process_kind_killed_or_stalled_is_detected_made_safe_and_recovers() {
     // the sites: teleop link lost within its budget (delay + margin) and re-activated; each
     // noticed its own stall and re-activated its law
     let l = summary(LOCAL);
-    let rp = &l["extra"]["watchdog"]["robot_packets"];
+    let rp = &l["extra"]["watchdog"]["link_t2"];
     assert!(u(rp, &["trips"]) >= 1, "local: {rp}");
     assert!(
         u(rp, &["detect_age_max_ns"]) <= u(rp, &["timeout_ns"]) + 2 * PERIOD_NS,
@@ -260,7 +260,7 @@ fn every_process_kind_killed_or_stalled_is_detected_made_safe_and_recovers() {
     assert!(u(&l, &["extra", "watchdog", "stalls"]) >= 1, "local: {l:#}");
     assert!(u(&l, &["extra", "law_activations"]) >= 2, "local: {l:#}");
     let r = summary(REMOTE);
-    let op = &r["extra"]["watchdog"]["operator_packets"];
+    let op = &r["extra"]["watchdog"]["link_t1"];
     assert!(u(op, &["trips"]) >= 2, "remote: {op}");
     assert!(
         u(op, &["detect_age_max_ns"]) <= u(op, &["timeout_ns"]) + 2 * PERIOD_NS,

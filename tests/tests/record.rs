@@ -131,7 +131,7 @@ fn recorded_run_reports_and_exports_every_cycle() {
         .as_array()
         .unwrap()
         .iter()
-        .find(|c| c["topic"].as_str().unwrap().ends_with("plant/state"))
+        .find(|c| c["topic"].as_str().unwrap().ends_with("plant/wmm/state"))
         .unwrap();
     let n = state["messages"].as_u64().unwrap();
     let csv = dir.join("state.csv");
@@ -139,7 +139,7 @@ fn recorded_run_reports_and_exports_every_cycle() {
         "export",
         &f,
         "--channel",
-        "plant/state",
+        "plant/wmm/state",
         "--out",
         csv.to_str().unwrap(),
     ]);
@@ -160,7 +160,7 @@ fn recorded_run_reports_and_exports_every_cycle() {
     assert!(rows.iter().all(|r| r.split(',').count() == header.len()));
     let recorded = channels
         .iter()
-        .find(|c| c["topic"].as_str().unwrap().ends_with("plant/state"))
+        .find(|c| c["topic"].as_str().unwrap().ends_with("plant/wmm/state"))
         .unwrap()["recorded"]
         .as_u64()
         .unwrap();
@@ -168,6 +168,6 @@ fn recorded_run_reports_and_exports_every_cycle() {
     // an unknown channel names the allowed ones
     let out = tandem(&["export", &f, "--channel", "nope"]);
     assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("plant/state"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("plant/wmm/state"));
     let _ = std::fs::remove_dir_all(&dir);
 }

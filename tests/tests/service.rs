@@ -220,7 +220,7 @@ fn notify_reload_and_safe_stop_of_plant_and_robot_site() {
     );
     // the valid reload's values survived the refused one
     assert_eq!(
-        site["extra"]["watchdog"]["plant"]["timeout_ns"], 4_000_000,
+        site["extra"]["watchdog"]["wmm"]["timeout_ns"], 4_000_000,
         "{site:#}"
     );
     assert_eq!(

@@ -90,12 +90,12 @@ fn sixty_second_soak_with_delay_jitter_loss() {
             .as_array()
             .unwrap()
             .iter()
-            .find(|c| c["topic"].as_str().unwrap().ends_with("plant/state"))
+            .find(|c| c["topic"].as_str().unwrap().ends_with("plant/wmm/state"))
             .unwrap()["messages"]
             .as_u64()
             .unwrap();
     }
-    assert_eq!(state_messages as f64, recorded("plant/state"), "{files:?}");
+    assert_eq!(state_messages as f64, recorded("plant/wmm/state"), "{files:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
