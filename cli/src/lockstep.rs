@@ -44,7 +44,8 @@ pub struct Planned {
 
 /// Every process of a deployment in start order, as its topology names them: each plant, each
 /// device's shim, the relay (when there are links), then the sites, those commanding a plant
-/// first (in a two-site file: `tandemd-remote`, then `tandemd-local`).
+/// first (in a two-site file: `tandemd-remote`, then `tandemd-local`); a site with nothing to
+/// command is not started ([`DeploymentConfig::serves_nothing`]).
 pub fn plan(dep: &DeploymentConfig) -> Vec<Planned> {
     let mut p = Vec::new();
     let one = |name: String, bin, args: &[&str]| Planned {
@@ -69,7 +70,11 @@ pub fn plan(dep: &DeploymentConfig) -> Vec<Planned> {
     if !dep.links.is_empty() {
         p.push(one("tandem-relay".into(), "tandem-relay", &[]));
     }
-    let mut sites: Vec<_> = dep.sites.iter().collect();
+    let mut sites: Vec<_> = dep
+        .sites
+        .iter()
+        .filter(|s| !dep.serves_nothing(s))
+        .collect();
     sites.sort_by_key(|s| dep.plants_at(&s.name).next().is_none());
     for s in sites {
         p.push(one(

@@ -444,7 +444,15 @@ pub fn soak(opts: &SoakOptions, stop: Arc<AtomicBool>) -> Result<SoakReport, Str
                 }
             }
         }
-        let snap = crate::status::snapshot(&name, Duration::from_millis(200)).unwrap_or_default();
+        // the status snapshot opens an iceoryx2 node of this process for 200 ms: only while the
+        // run is well inside its duration, never while `up` stops the processes and checks that
+        // nothing of the deployment is left (a snapshot alive then was itself a "leftover" and
+        // failed the soak at random: the unexplained CI failure of the 60 s soak)
+        let snap = if t + 1.0 < opts.duration_s {
+            crate::status::snapshot(&name, Duration::from_millis(200)).unwrap_or_default()
+        } else {
+            Vec::new()
+        };
         let cycles: u64 = snap.iter().map(|p| p.cycles).sum();
         let overruns: u64 = snap.iter().map(|p| p.overruns).sum();
         let trips: u64 = snap.iter().map(|p| p.watchdog_trips).sum();

@@ -31,8 +31,7 @@
 //! ```
 //!
 //! **Earlier files** (no `[[site]]`) describe seed 000's two sites implicitly and keep working:
-//! [`migrate`] turns them into site `local` (role `operator`, only if there are devices) and
-//! site `remote` (role `robot`), every device at `local`, the `[plant]` table into plant `wmm`
+//! [`migrate`] turns them into site `local` (role `operator`) and site `remote` (role `robot`), every device at `local`, the `[plant]` table into plant `wmm`
 //! (model `wmm`) at `remote`, and `[relay.t1]` / `[relay.t2]` into links `t1` (local → remote)
 //! and `t2` (remote → local). Mixing the two layouts is a migration error naming the field.
 
@@ -126,14 +125,12 @@ pub fn migrate(raw: RawDeployment) -> Result<DeploymentConfig, ConfigError> {
                 "[[link]] entries need [[site]] entries naming their ends",
             ));
         }
-        if !devices.is_empty() {
-            sites.push(SiteConfig {
-                name: "local".into(),
-                role: LEGACY_OPERATOR_ROLE.into(),
-                scheme: None,
-                profile: None,
-            });
-        }
+        sites.push(SiteConfig {
+            name: "local".into(),
+            role: LEGACY_OPERATOR_ROLE.into(),
+            scheme: None,
+            profile: None,
+        });
         sites.push(SiteConfig {
             name: "remote".into(),
             role: LEGACY_ROBOT_ROLE.into(),
@@ -166,7 +163,6 @@ pub fn migrate(raw: RawDeployment) -> Result<DeploymentConfig, ConfigError> {
             }),
             Some(v) => plants = plant_entries(v)?,
         }
-        let local = sites.iter().any(|s| s.name == "local");
         for (name, from, to) in [("t1", "local", "remote"), ("t2", "remote", "local")] {
             let params = match relay.remove(name) {
                 Some(toml::Value::Table(t)) => t,
@@ -179,14 +175,12 @@ pub fn migrate(raw: RawDeployment) -> Result<DeploymentConfig, ConfigError> {
                 }
                 None => toml::Table::new(),
             };
-            if local {
-                links.push(LinkConfig {
-                    name: name.into(),
-                    from: from.into(),
-                    to: to.into(),
-                    params,
-                });
-            }
+            links.push(LinkConfig {
+                name: name.into(),
+                from: from.into(),
+                to: to.into(),
+                params,
+            });
         }
     } else {
         match raw.plant {
@@ -411,6 +405,12 @@ impl DeploymentConfig {
             .as_deref()
             .or_else(|| self.controller.get("law").and_then(|v| v.as_str()))
     }
+    /// A site with no device and no plant has nothing to command: `tandem up` does not start it
+    /// (a two-site file without devices, the trajectory-tracking runs, has only its robot site;
+    /// the robot site still sends its packets, which the recorder and the report use).
+    pub fn serves_nothing(&self, s: &SiteConfig) -> bool {
+        self.devices_at(&s.name).next().is_none() && self.plants_at(&s.name).next().is_none()
+    }
     /// Process name of a plant: `tandem-plant` when the file has one plant, else
     /// `tandem-plant-<name>`.
     pub fn plant_process_name(&self, plant: &str) -> String {
@@ -489,10 +489,16 @@ delay_ms = 50.0
     }
 
     #[test]
-    fn no_devices_means_no_operator_site_and_no_links() {
+    fn without_devices_the_operator_site_serves_nothing() {
         let d = DeploymentConfig::from_toml("name = \"t\"\n[relay.t1]\ndelay_ms = 5.0\n").unwrap();
-        assert_eq!(d.sites.len(), 1);
-        assert!(d.links.is_empty());
+        assert_eq!(d.sites.len(), 2);
+        assert_eq!(
+            d.devices_at("local").count() + d.plants_at("local").count(),
+            0
+        );
+        assert!(d.serves_nothing(&d.sites[0]));
+        assert!(!d.serves_nothing(&d.sites[1]));
+        assert_eq!(d.link_delay_ms("t1"), 5.0);
     }
 
     const V2: &str = r#"

@@ -95,7 +95,11 @@ fn sixty_second_soak_with_delay_jitter_loss() {
             .as_u64()
             .unwrap();
     }
-    assert_eq!(state_messages as f64, recorded("plant/wmm/state"), "{files:?}");
+    assert_eq!(
+        state_messages as f64,
+        recorded("plant/wmm/state"),
+        "{files:?}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -168,7 +168,10 @@ fn a_dimension_mismatch_fails_check_naming_the_field_and_up_starts_nothing() {
     let out = tandem(&["check", m.to_str().unwrap()]);
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(!out.status.success());
-    assert!(err.contains("relay.t1") && err.contains("[[link]]"), "{err}");
+    assert!(
+        err.contains("relay.t1") && err.contains("[[link]]"),
+        "{err}"
+    );
     for f in [p, q, m] {
         let _ = std::fs::remove_file(f);
     }
