@@ -471,6 +471,9 @@ impl Gains {
     }
 }
 
+/// The embedded gain profiles of seed 000 (`config/profiles/*.toml`).
+pub const PROFILES: &[&str] = &["stable", "table1", "table2"];
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -534,6 +537,3 @@ mod tests {
         );
     }
 }
-
-/// The embedded gain profiles of seed 000 (`config/profiles/*.toml`).
-pub const PROFILES: &[&str] = &["stable", "table1", "table2"];

@@ -10,6 +10,9 @@ use tandem_runtime::ports::ChannelKind;
 use tandem_runtime::DeploymentConfig;
 
 /// A received sample, copied out of shared memory.
+// Sized by its largest variant on purpose: entries travel through a preallocated queue, and
+// boxing the descriptor would allocate per sample.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy)]
 pub enum Payload {
     State(JointState),

@@ -323,6 +323,13 @@ pub fn check_topology(dep: &DeploymentConfig) -> Result<(), ConfigError> {
     Ok(())
 }
 
+/// A site's scheme, role and controller.
+pub type Built = (
+    &'static dyn Scheme,
+    &'static RoleSpec,
+    Box<dyn RoleController>,
+);
+
 /// Builds the controller of `site` from the deployment.
 pub fn build_controller(
     dep: &DeploymentConfig,
@@ -330,14 +337,7 @@ pub fn build_controller(
     ctl: &ControllerConfig,
     gains: &Gains,
     dir: &Path,
-) -> Result<
-    (
-        &'static dyn Scheme,
-        &'static RoleSpec,
-        Box<dyn RoleController>,
-    ),
-    String,
-> {
+) -> Result<Built, String> {
     let (scheme, role) = site_role(dep, site).map_err(|e| e.to_string())?;
     let ctx = SiteContext {
         dep,

@@ -70,6 +70,46 @@ pub struct JointLink {
     pub bad_descriptors: u64,
 }
 
+/// Service names of one endpoint: state, command, descriptor.
+type EndpointNames = (
+    iceoryx2::prelude::ServiceName,
+    iceoryx2::prelude::ServiceName,
+    iceoryx2::prelude::ServiceName,
+);
+
+impl JointLink {
+    /// Opens an endpoint's ports; `expect` is (role slot, joints, task dimension, state timeout).
+    fn open(
+        ports: &Ports,
+        name: &str,
+        kind: EndpointKind,
+        expect: (usize, u32, Option<u32>, u64),
+        (state, command, descriptor): EndpointNames,
+    ) -> Result<Self, String> {
+        let (slot, dof, task_dim, timeout_ns) = expect;
+        Ok(Self {
+            name: name.to_owned(),
+            kind,
+            slot,
+            expect_dof: dof,
+            expect_task_dim: task_dim,
+            state_sub: ports.subscriber(&state, ChannelKind::State).map_err(err)?,
+            cmd_pub: ports
+                .publisher(&command, ChannelKind::Command)
+                .map_err(err)?,
+            desc_sub: ports
+                .subscriber(&descriptor, ChannelKind::Latched)
+                .map_err(err)?,
+            descriptor: None,
+            track: InputTrack::new(JointState::zeroed(), Limits::physical(dof), timeout_ns),
+            component: Component::default(),
+            cmd: JointCommand::zeroed(),
+            seq: 0,
+            bad_descriptors: 0,
+        })
+    }
+}
+
 /// A descriptor that disagrees with the role: both sides, for the error message.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Mismatch {
@@ -152,73 +192,30 @@ impl Site {
             let Some(d) = dep.devices_at(site).find(|d| d.task == s.task) else {
                 continue;
             };
-            joints.push(JointLink {
-                name: d.name.clone(),
-                kind: EndpointKind::Device,
-                slot,
-                expect_dof: s.dof,
-                expect_task_dim: Some(s.task_dim),
-                state_sub: ports
-                    .subscriber(&n.device_state(&d.name).map_err(err)?, ChannelKind::State)
-                    .map_err(err)?,
-                cmd_pub: ports
-                    .publisher(
-                        &n.device_command(&d.name).map_err(err)?,
-                        ChannelKind::Command,
-                    )
-                    .map_err(err)?,
-                desc_sub: ports
-                    .subscriber(
-                        &n.device_descriptor(&d.name).map_err(err)?,
-                        ChannelKind::Latched,
-                    )
-                    .map_err(err)?,
-                descriptor: None,
-                track: InputTrack::new(
-                    JointState::zeroed(),
-                    Limits::physical(s.dof),
-                    device_timeout,
-                ),
-                component: Component::default(),
-                cmd: JointCommand::zeroed(),
-                seq: 0,
-                bad_descriptors: 0,
-            });
+            let names = (
+                n.device_state(&d.name).map_err(err)?,
+                n.device_command(&d.name).map_err(err)?,
+                n.device_descriptor(&d.name).map_err(err)?,
+            );
+            let (kind, dim) = (EndpointKind::Device, Some(s.task_dim));
+            let expect = (slot, s.dof, dim, device_timeout);
+            joints.push(JointLink::open(ports, &d.name, kind, expect, names)?);
             stall_ns = stall_ns.min(device_timeout);
         }
         for (slot, (p, s)) in dep.plants_at(site).zip(role.plants).enumerate() {
-            joints.push(JointLink {
-                name: p.name.clone(),
-                kind: EndpointKind::Plant,
-                slot,
-                expect_dof: s.dof,
-                expect_task_dim: None,
-                state_sub: ports
-                    .subscriber(&n.plant_state(&p.name).map_err(err)?, ChannelKind::State)
-                    .map_err(err)?,
-                cmd_pub: ports
-                    .publisher(
-                        &n.plant_command(&p.name).map_err(err)?,
-                        ChannelKind::Command,
-                    )
-                    .map_err(err)?,
-                desc_sub: ports
-                    .subscriber(
-                        &n.plant_descriptor(&p.name).map_err(err)?,
-                        ChannelKind::Latched,
-                    )
-                    .map_err(err)?,
-                descriptor: None,
-                track: InputTrack::new(
-                    JointState::zeroed(),
-                    Limits::physical(s.dof),
-                    plant_timeout,
-                ),
-                component: Component::default(),
-                cmd: JointCommand::zeroed(),
-                seq: 0,
-                bad_descriptors: 0,
-            });
+            let names = (
+                n.plant_state(&p.name).map_err(err)?,
+                n.plant_command(&p.name).map_err(err)?,
+                n.plant_descriptor(&p.name).map_err(err)?,
+            );
+            let expect = (slot, s.dof, None, plant_timeout);
+            joints.push(JointLink::open(
+                ports,
+                &p.name,
+                EndpointKind::Plant,
+                expect,
+                names,
+            )?);
             stall_ns = stall_ns.min(plant_timeout);
         }
         let role_of = |site: &str| dep.site(site).map(|s| s.role.as_str()).unwrap_or("");
