@@ -230,6 +230,23 @@ struct tandem_TaskSignal {
 };
 
 /**
+ * One inter-site teleoperation packet: N task channels of (x̃, x̃̇, f̃), each with its dimension.
+ * Which channel means what is the scheme's contract between two site roles (e.g. seed 000's
+ * operator → robot link: channel 0 = device 1 (x̃_1lo, x̃̇_1lo, f̃_1h), channel 1 = device 2;
+ * robot → operator: channel 0 = EE (x̃_ee, x̃̇_ee, f̃_ee), channel 1 = MP). A consumer checks the
+ * channel count and every channel's dimension against what its role expects.
+ */
+struct tandem_TaskPacket {
+  struct tandem_Header header;
+  /**
+   * Channels in use (≤ [`MAX_CHANNELS`]).
+   */
+  uint32_t channel_count;
+  uint32_t _reserved;
+  struct tandem_TaskSignal channels[tandem_MAX_CHANNELS];
+};
+
+/**
  * What a shim (or the plant) announces about its device: the contract a controller checks
  * before it activates the device's law.
  */
