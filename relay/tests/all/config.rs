@@ -327,9 +327,10 @@ fn default_is_transparent() {
     ));
     let d = l.pop_due(5 * MS).unwrap();
     assert_eq!(d.sample, S::new(0));
-    // no links at all (an earlier file without devices): an idle relay
+    // an earlier file without devices keeps both links, transparent
     let c = RelayConfig::from_toml_str("name = \"lab\"\n").unwrap();
-    assert_eq!(c, RelayConfig::default());
+    assert_eq!(c.names(), ["t1", "t2"]);
+    assert!(c.links.iter().all(|l| l.cfg == DirectionConfig::default()));
 }
 
 #[test]
