@@ -7,7 +7,7 @@ use tandem_daemon::analysis::{analyze, render_text, StabilityReport};
 use tandem_daemon::config::ControllerConfig;
 use tandem_relay::RelayConfig;
 use tandem_runtime::DeploymentConfig;
-use tandem_shim::sim::scenario::{script_for_task, SimDeviceParams};
+use tandem_shim::sim::scenario::{script_for_device, SimDeviceParams};
 use tandem_shim::sim::Script;
 
 /// What `tandem check` prints.
@@ -34,42 +34,41 @@ pub struct CheckReport {
 pub fn validate_sections(
     dep: &DeploymentConfig,
     dir: &Path,
-) -> Result<(RelayConfig, ControllerConfig, tandem_daemon::gains::Gains), String> {
-    let relay = RelayConfig::from_deployment(dep).map_err(|e| e.to_string())?;
-    relay.validate().map_err(|e| e.to_string())?;
-    let (ctl, gains) =
-        ControllerConfig::from_deployment(dep, Some(dir)).map_err(|e| e.to_string())?;
+) -> Result<(RelayConfig, ControllerConfig, tandem_daemon::gains::Gains), tandem_runtime::Error> {
+    let relay = RelayConfig::from_deployment(dep)?;
+    relay.validate()?;
+    let (ctl, gains) = ControllerConfig::from_deployment(dep, Some(dir))?;
+    tandem_daemon::scheme::check_topology(dep)?;
+    for (i, p) in dep.plants.iter().enumerate() {
+        tandem_plant::check_plant(p, i)?;
+    }
     for site in &dep.sites {
-        ControllerConfig::for_site(dep, site, Some(dir)).map_err(|e| e.to_string())?;
+        let (c, g) = ControllerConfig::for_site(dep, site, Some(dir))?;
+        tandem_daemon::scheme::check_site(dep, site, &c, &g, dir)?;
     }
-    tandem_daemon::scheme::check_topology(dep).map_err(|e| e.to_string())?;
-    for p in &dep.plants {
-        tandem_plant::PlantConfig::for_plant(p).map_err(|e| e.to_string())?;
-    }
+    tandem_daemon::scheme::check_schemes(dep, dir)?;
     for (i, d) in dep.devices.iter().enumerate() {
         if d.driver != "sim" {
             continue;
         }
-        SimDeviceParams::from_table(&d.params, &format!("device[{i}].params"))
-            .map_err(|e| e.to_string())?;
-        if let Some((c, path)) = script_for_task(dep, &d.task, dir).map_err(|e| e.to_string())? {
+        SimDeviceParams::from_table(&d.params, &format!("device[{i}].params"))?;
+        if let Some((c, path)) = script_for_device(dep, d, dir)? {
             match d.model.as_str() {
                 "phantom" => Script::<3>::from_config(&c, &path).map(|_| ()),
                 _ => Script::<2>::from_config(&c, &path).map(|_| ()),
-            }
-            .map_err(|e| e.to_string())?;
+            }?;
         }
     }
     Ok((relay, ctl, gains))
 }
 
 /// Loads and checks a deployment file (or the embedded default).
-pub fn check(path: Option<&Path>) -> Result<CheckReport, String> {
+pub fn check(path: Option<&Path>) -> Result<CheckReport, tandem_runtime::Error> {
     let text = match path {
         Some(p) => std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?,
         None => crate::DEFAULT_DEPLOYMENT.to_owned(),
     };
-    let dep = DeploymentConfig::from_toml(&text).map_err(|e| e.to_string())?;
+    let dep = DeploymentConfig::from_toml(&text)?;
     let dir = match path {
         Some(p) => p.parent().map(Path::to_path_buf).unwrap_or_default(),
         None => crate::up::embedded_default_dir()?,
@@ -85,7 +84,7 @@ pub fn check(path: Option<&Path>) -> Result<CheckReport, String> {
             .is_some_and(|x| x.has_analysis())
     });
     let stability = if analysed && (gains.primary.is_some() || gains.secondary.is_some()) {
-        Some(analyze(&gains, &ctl.analysis).map_err(|e| e.to_string())?)
+        Some(analyze(&gains, &ctl.analysis)?)
     } else {
         None
     };

@@ -4,13 +4,10 @@ use tandem_ipc::{source, write_name, ControlRequest, Header};
 use tandem_runtime::ports::{publish, ChannelKind, Ports};
 
 /// Sends `command` (one of [`tandem_ipc::control_command`]) with a reason on the deployment's control service.
-pub fn send(deployment: &str, command: u32, reason: &str) -> Result<(), String> {
-    let ports = Ports::open(deployment, &format!("tandem-cli-{}", std::process::id()))
-        .map_err(|e| e.to_string())?;
-    let name = ports.names.control().map_err(|e| e.to_string())?;
-    let p = ports
-        .publisher::<ControlRequest>(&name, ChannelKind::Shared)
-        .map_err(|e| e.to_string())?;
+pub fn send(deployment: &str, command: u32, reason: &str) -> Result<(), tandem_runtime::Error> {
+    let ports = Ports::open(deployment, &format!("tandem-cli-{}", std::process::id()))?;
+    let name = ports.names.control()?;
+    let p = ports.publisher::<ControlRequest>(&name, ChannelKind::Shared)?;
     let mut r = ControlRequest::zeroed();
     r.header = Header::valid(1, tandem_runtime::clock::monotonic_ns(), source::CLI);
     r.command = command;
@@ -54,18 +51,14 @@ pub fn relay_set(
     delay_ms: Option<f64>,
     jitter_ms: Option<f64>,
     loss: Option<f64>,
-) -> Result<String, String> {
+) -> Result<String, tandem_runtime::Error> {
     use tandem_ipc::RelaySet;
     if !tandem_ipc::names::is_component_name(link) {
-        return Err(format!(
-            "--link {link:?}: a link name (1–31 characters of [a-z0-9_-])"
-        ));
+        return Err(format!("--link {link:?}: a link name (1–31 characters of [a-z0-9_-])").into());
     }
-    let ports = Ports::open(deployment, &format!("tandem-cli-{}", std::process::id()))
-        .map_err(|e| e.to_string())?;
+    let ports = Ports::open(deployment, &format!("tandem-cli-{}", std::process::id()))?;
     let client = ports
-        .relay_control()
-        .map_err(|e| e.to_string())?
+        .relay_control()?
         .client_builder()
         .create()
         .map_err(|e| format!("relay control client: {e:?}"))?;
@@ -85,12 +78,13 @@ pub fn relay_set(
             return if reply.payload().applied == 1 {
                 Ok(msg)
             } else {
-                Err(format!("relay refused: {msg}"))
+                Err(format!("relay refused: {msg}").into())
             };
         }
         std::thread::sleep(std::time::Duration::from_millis(10));
     }
-    Err(format!(
-        "no answer from the relay of deployment {deployment} within 3 s (is it running?)"
-    ))
+    Err(
+        format!("no answer from the relay of deployment {deployment} within 3 s (is it running?)")
+            .into(),
+    )
 }

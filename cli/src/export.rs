@@ -63,7 +63,7 @@ pub fn resolve(c: &Contents, channel: &str) -> Result<String, String> {
 /// CSV of one channel of the recording at `path`, and its row count.
 pub fn csv_file(path: &Path, channel: &str) -> Result<(String, usize), String> {
     let bytes = read_file(path)?;
-    let e = |x: String| format!("{}: {x}", path.display());
+    let e = |x: tandem_runtime::Error| format!("{}: {x}", path.display());
     let c = scan(&bytes, |_| false, |_, _| {}).map_err(e)?;
     let topic = resolve(&c, channel)?;
     let mut b = CsvBuilder::default();

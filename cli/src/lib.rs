@@ -7,6 +7,7 @@ pub mod lockstep;
 pub mod report;
 pub mod soak;
 pub mod status;
+pub mod summary;
 pub mod up;
 
 /// The embedded default deployment: door opening with T1 = 50 ms, T2 = 70 ms.

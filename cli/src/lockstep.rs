@@ -107,7 +107,10 @@ pub struct Stepped {
 impl Stepped {
     /// The coordinator of `dep` if it runs on the stepped clock; open it before starting any
     /// process.
-    pub fn open(dep: &DeploymentConfig, recording: bool) -> Result<Option<Self>, String> {
+    pub fn open(
+        dep: &DeploymentConfig,
+        recording: bool,
+    ) -> Result<Option<Self>, tandem_runtime::Error> {
         if dep.clock_mode().map_err(|e| format!("config: {e}"))? != ClockMode::Stepped {
             return Ok(None);
         }
@@ -116,8 +119,7 @@ impl Stepped {
             &participants(dep, recording),
             dep.period_ns(),
             ACK_TIMEOUT,
-        )
-        .map_err(|e| e.to_string())?;
+        )?;
         Ok(Some(Self {
             coordinator,
             period_s: dep.period_ns() as f64 * 1e-9,
@@ -136,7 +138,7 @@ impl Stepped {
         &mut self,
         process: &str,
         exited: &mut dyn FnMut() -> Option<String>,
-    ) -> Result<(), String> {
+    ) -> Result<(), tandem_runtime::Error> {
         let mut supervise = || match exited() {
             Some(why) => Supervision::Fail(why),
             None => Supervision::Continue,
@@ -144,7 +146,7 @@ impl Stepped {
         self.coordinator
             .wait_for_participant(process, JOIN_TIMEOUT, &mut supervise)
             .map(|_| ())
-            .map_err(|e| e.to_string())
+            .map_err(tandem_runtime::Error::from)
     }
 
     /// Runs `duration_s` of simulated time (`None`: until `stop`), then stops every process.

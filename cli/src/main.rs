@@ -184,15 +184,15 @@ fn main() -> ExitCode {
     }
 }
 
-fn json<T: serde::Serialize>(v: &T) -> Result<String, String> {
-    serde_json::to_string_pretty(v).map_err(|e| e.to_string())
+fn json<T: serde::Serialize>(v: &T) -> Result<String, tandem_runtime::Error> {
+    Ok(serde_json::to_string_pretty(v)?)
 }
 
 /// A flag set by SIGINT/SIGTERM.
-fn stop_flag() -> Result<Arc<AtomicBool>, String> {
+fn stop_flag() -> Result<Arc<AtomicBool>, tandem_runtime::Error> {
     let stop = Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(sig, Arc::clone(&stop)).map_err(|e| e.to_string())?;
+        signal_hook::flag::register(sig, Arc::clone(&stop))?;
     }
     Ok(stop)
 }
@@ -214,7 +214,7 @@ fn parse_duration(s: &str) -> Result<f64, String> {
     }
 }
 
-fn run(cli: Cli) -> Result<bool, String> {
+fn run(cli: Cli) -> Result<bool, tandem_runtime::Error> {
     match cli.cmd {
         Cmd::Up {
             config,
@@ -358,7 +358,7 @@ fn run(cli: Cli) -> Result<bool, String> {
                         .map_err(|e| format!("--q: {v:?} is not a number ({e})"))
                 })
                 .collect::<Result<_, _>>()?;
-            let r = tandem_model::model_report(&robot, &q).map_err(|e| e.to_string())?;
+            let r = tandem_model::model_report(&robot, &q).map_err(tandem_runtime::Error::new)?;
             if as_json {
                 println!("{}", json(&r)?);
             } else {

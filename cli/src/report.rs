@@ -1,80 +1,64 @@
-//! `tandem report RUN.mcap [--out DIR] [--json]`: the paper's figures (seed 000, Sec. VI) as
-//! PNGs and a Table III-style table, for what the recording contains.
+//! `tandem report RUN.mcap [--out DIR] [--json]`: what a recording shows, as PNGs and tables.
 //!
-//! Signals (all from the recording; time = sender stamp):
-//! - x_lo, f_h: `teleop/t1/tx` (what the operator site sends, before the delay): channel 0 =
-//!   x̃_1lo, f̃_1h; channel 1 = x̃_2lo.
-//! - x_re, f_ee: `teleop/t2/tx`: channel 0 = x̃_ee, x̃̇_ee, f̃_ee; channel 1 = x̃_mp, x̃̇_mp.
-//! - EE / MP trajectories, door angle, collisions: `plant/wmm/truth`.
-//! - H = det(J_ma J_maᵀ): from the arm joints of `plant/wmm/state` (tandem_model).
-//! - k_p, k_f: the gain profile named in the recorded deployment.
-//!
-//! Table III's indicators (Sec. VI-C): χ_p = max ‖k_p x_lo − x_re‖ / ‖ẋ_re‖ (s) and
-//! χ_f = max ‖k_f1 f_1h − f_ee‖ / ‖ẋ_ee‖ (N·s/m). The paper leaves the denominator's zero
-//! crossings open; here the max runs over samples with ‖ẋ_re‖ ≥ [`CHI_MIN_SPEED`], so a robot
-//! at rest does not make the ratio infinite. Execution time: from the first operator motion
-//! (‖x_lo − x_lo(0)‖ > 1 mm) to the first time the door reaches 95 % of its largest angle.
+//! The report has a part every recording has (each link's measured delay against its
+//! configured one, each channel's recorded vs expected samples) and one section per control
+//! scheme the recorded deployment's sites run, found through the daemon's scheme registry
+//! (`tandem_daemon::scheme::site_role`). A scheme's section is a file `report/<scheme>.rs` with a
+//! [`SectionFn`] and one entry in [`SECTIONS`]; a scheme without one gets a note naming its
+//! [`ReportSpec`](tandem_daemon::scheme::ReportSpec) table.
 
 mod plot;
+mod seed000;
+mod seed001;
+mod seed003;
 mod series;
 
-use nalgebra::{Vector2, Vector3};
-use plot::{Line, Panel, COLORS};
 use serde::Serialize;
-use serde_json::Value;
-use series::{max_rms, median, norm, number, numbers, Series};
+use series::median;
+use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
-use tandem_daemon::laws::trajectory::{desired_ee, desired_mp, Scenario};
-use tandem_recorder::read::{is_topic, scan, Contents, Message};
+use tandem_recorder::read::{scan, Contents};
 use tandem_recorder::ChannelStats;
+use tandem_runtime::DeploymentConfig;
 
-/// Speed below which a sample does not enter χ_p / χ_f, m/s.
-pub const CHI_MIN_SPEED: f64 = 0.01;
-/// Door angle above which the door counts as moved, rad (1°).
-const DOOR_MOVED_RAD: f64 = 0.0175;
-
-/// Tracking figures of one task (a Table III row).
-#[derive(Debug, Clone, Serialize, PartialEq)]
-pub struct TaskRow {
-    pub task: String,
-    pub position_error_max_mm: f64,
-    pub position_error_rms_mm: f64,
-    /// Primary task only.
-    pub force_error_max_n: Option<f64>,
-    pub force_error_rms_n: Option<f64>,
-    pub chi_p_s: Option<f64>,
-    pub chi_f_ns_per_m: Option<f64>,
-    /// Samples compared.
-    pub samples: usize,
+/// What a scheme's section reads: the recording and the deployment it was made of.
+pub struct Recording<'a> {
+    /// The whole file (a section scans the topics it needs with `tandem_recorder::read::scan`).
+    pub bytes: &'a [u8],
+    pub contents: &'a Contents,
+    /// The recorded deployment, parsed by the runtime's own config code.
+    pub deployment: &'a DeploymentConfig,
+    /// The deployment file's directory when it was recorded (relative profile paths).
+    pub dir: &'a Path,
+    /// Where the figures go.
+    pub out_dir: &'a Path,
 }
 
-/// The Table III-style summary.
-#[derive(Debug, Clone, Serialize, PartialEq, Default)]
-pub struct Table {
-    pub primary: Option<TaskRow>,
-    pub secondary: Option<TaskRow>,
-    /// Sec. VI-B trajectory-tracking runs: errors against the desired trajectories.
-    pub tracking: Option<TrackingRow>,
-    pub execution_time_s: Option<f64>,
-    pub mean_h: Option<f64>,
-    pub collisions: Option<u64>,
-    pub door_angle_deg: Option<f64>,
+/// One scheme's part of the report.
+#[derive(Debug, Clone, Serialize)]
+pub struct Section {
+    /// The figures it wrote.
+    pub plots: Vec<String>,
+    /// Its table (the scheme's own typed table, serialised).
+    pub table: serde_json::Value,
+    /// Its table as text.
+    #[serde(skip)]
+    pub text: String,
+    /// What it could not compute, and why.
+    pub notes: Vec<String>,
 }
 
-/// Sec. VI-B tracking errors ‖xᵈ − x‖ of a trajectory-tracking run (Figs. 3/5/6).
-#[derive(Debug, Clone, Serialize, PartialEq)]
-pub struct TrackingRow {
-    pub scenario: u8,
-    pub ee_error_max_mm: f64,
-    pub ee_error_rms_mm: f64,
-    /// Largest EE error over the second half of the run (after the initial transient).
-    pub ee_error_max_second_half_mm: f64,
-    pub mp_error_max_mm: f64,
-    pub mp_error_rms_mm: f64,
-    pub mp_error_max_second_half_mm: f64,
-    pub samples: usize,
-}
+/// Draws a scheme's figures into `rec.out_dir` and computes its table.
+pub type SectionFn = fn(&Recording) -> Result<Section, String>;
+
+/// The report section of every scheme that has one, by scheme name. Adding a scheme's report:
+/// a file `report/<scheme>.rs` with a [`SectionFn`] and one entry here.
+pub const SECTIONS: &[(&str, SectionFn)] = &[
+    ("seed000", seed000::section),
+    ("seed001", seed001::section),
+    ("seed003", seed003::section),
+];
 
 /// Recorded vs expected samples of one channel.
 #[derive(Debug, Clone, Serialize, PartialEq)]
@@ -90,7 +74,7 @@ pub struct ChannelRow {
     pub seq_gaps: u64,
 }
 
-/// Measured delay of one relayed direction (release − sender stamp on `teleop/tN/rx`).
+/// Measured delay of one link (release − sender stamp on `teleop/<link>/rx`).
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct DelayRow {
     pub direction: String,
@@ -106,169 +90,16 @@ pub struct Report {
     pub deployment: String,
     pub out_dir: String,
     pub duration_s: f64,
+    /// Every figure written, over all sections.
     pub plots: Vec<String>,
-    pub table: Table,
+    /// One section per scheme of the recorded sites that has one, by scheme name.
+    pub sections: BTreeMap<String, Section>,
     pub delays: Vec<DelayRow>,
     pub channels: Vec<ChannelRow>,
     /// Queue overflows of the recorder, summed over channels.
     pub queue_drops: u64,
     /// What could not be computed, and why.
     pub notes: Vec<String>,
-}
-
-/// Position/force scalings of the run's gain profile.
-#[derive(Debug, Clone, Default)]
-struct Scales {
-    k_p1: Vec<f64>,
-    k_f1: Vec<f64>,
-    k_p2: Vec<f64>,
-}
-
-fn scales(rec: &Contents, notes: &mut Vec<String>) -> Scales {
-    let fallback = Scales {
-        k_p1: vec![1.0; 3],
-        k_f1: vec![1.0; 3],
-        k_p2: vec![1.0; 2],
-    };
-    let profile = rec
-        .deployment
-        .get("toml")
-        .and_then(|t| t.parse::<toml::Table>().ok())
-        .and_then(|t| {
-            t.get("controller")?
-                .get("profile")?
-                .as_str()
-                .map(str::to_owned)
-        })
-        .unwrap_or_else(|| "stable".into());
-    use tandem_daemon::gains::Gains;
-    let gains = if tandem_daemon::gains::PROFILE_NAMES.contains(&profile.as_str()) {
-        Gains::from_profile_name(&profile)
-    } else {
-        let dir = rec.deployment.get("dir").cloned().unwrap_or_default();
-        Gains::from_path(&Path::new(&dir).join(&profile))
-    };
-    let g = match gains {
-        Ok(g) => g,
-        Err(e) => {
-            notes.push(format!(
-                "gain profile {profile:?}: {e}; k_p = k_f = 1 assumed"
-            ));
-            return fallback;
-        }
-    };
-    let v3 = |a: &tandem_daemon::gains::AxisGain| {
-        a.to_svector::<3>("k")
-            .map(|v| v.as_slice().to_vec())
-            .unwrap_or(vec![1.0; 3])
-    };
-    let v2 = |a: &tandem_daemon::gains::AxisGain| {
-        a.to_svector::<2>("k")
-            .map(|v| v.as_slice().to_vec())
-            .unwrap_or(vec![1.0; 2])
-    };
-    Scales {
-        k_p1: g
-            .primary
-            .as_ref()
-            .map_or(fallback.k_p1.clone(), |p| v3(&p.k_p)),
-        k_f1: g
-            .primary
-            .as_ref()
-            .map_or(fallback.k_f1.clone(), |p| v3(&p.k_f)),
-        k_p2: g.secondary.as_ref().map_or(fallback.k_p2, |p| v2(&p.k_p)),
-    }
-}
-
-/// Compares `reference` (held) with `actual` at every sample of `actual`, over samples where
-/// both have `dim` components: the error norms and the χ ratios against `speed` (held).
-struct Comparison {
-    t: Vec<f64>,
-    err: Vec<f64>,
-    chi: Vec<f64>,
-}
-
-fn compare(reference: &Series, actual: &Series, speed: &Series, dim: usize) -> Comparison {
-    let (mut ts, mut err, mut chi) = (Vec::new(), Vec::new(), Vec::new());
-    for (t, a) in actual.t.iter().zip(&actual.v) {
-        let Some(r) = reference.at(*t) else { continue };
-        if r.len() < dim || a.len() < dim {
-            continue;
-        }
-        let d: Vec<f64> = (0..dim).map(|i| r[i] - a[i]).collect();
-        let e = norm(&d);
-        ts.push(*t);
-        err.push(e);
-        if let Some(v) = speed.at(*t) {
-            let s = norm(&v[..dim.min(v.len())]);
-            if s >= CHI_MIN_SPEED {
-                chi.push(e / s);
-            }
-        }
-    }
-    Comparison { t: ts, err, chi }
-}
-
-fn axis_lines(
-    name: &str,
-    reference: &Series,
-    actual: &Series,
-    axes: &[&str],
-    ref_label: &str,
-    act_label: &str,
-    unit: &str,
-) -> Vec<Panel> {
-    axes.iter()
-        .enumerate()
-        .map(|(i, ax)| Panel {
-            title: format!("{name}: {ax}"),
-            y_label: format!("{ax} ({unit})"),
-            lines: vec![
-                Line {
-                    label: ref_label.into(),
-                    t: reference.t.clone(),
-                    y: reference.component(i),
-                    color: COLORS[1],
-                    dashed: true,
-                },
-                Line {
-                    label: act_label.into(),
-                    t: actual.t.clone(),
-                    y: actual.component(i),
-                    color: COLORS[0],
-                    dashed: false,
-                },
-            ],
-        })
-        .collect()
-}
-
-fn lines_of(s: &Series, labels: &[&str], scale: f64) -> Vec<Line> {
-    labels
-        .iter()
-        .enumerate()
-        .map(|(i, l)| Line {
-            label: (*l).into(),
-            t: s.t.clone(),
-            y: s.component(i).iter().map(|x| x * scale).collect(),
-            color: COLORS[i % COLORS.len()],
-            dashed: false,
-        })
-        .collect()
-}
-
-/// H of the arm joints `q[4..11]` of a WMM joint state.
-fn manipulability(w: &tandem_model::Wmm, q: &[f64]) -> Option<f64> {
-    use nalgebra::SVector;
-    if q.len() < 11 || !q.iter().all(|x| x.is_finite()) {
-        return None;
-    }
-    let fr = w
-        .arm
-        .frames(&SVector::<f64, 7>::from_column_slice(&q[4..11]));
-    Some(tandem_model::manip::manipulability(
-        &w.arm.position_jacobian(&fr),
-    ))
 }
 
 fn channel_rows(rec: &Contents) -> Vec<ChannelRow> {
@@ -304,573 +135,119 @@ fn channel_rows(rec: &Contents) -> Vec<ChannelRow> {
         .collect()
 }
 
-fn configured_delay(rec: &Contents, dir: &str) -> Option<f64> {
-    let t: toml::Table = rec.deployment.get("toml")?.parse().ok()?;
-    let d = t.get("relay")?.get(dir)?;
-    d.get("delay_ms")?
-        .as_float()
-        .or_else(|| d.get("delay_ms")?.as_integer().map(|i| i as f64))
+/// The delay link `link` is configured with, ms, as the relay reads it.
+pub fn configured_delay_ms(dep: &DeploymentConfig, link: &str) -> Option<f64> {
+    let cfg = tandem_relay::RelayConfig::from_deployment(dep).ok()?;
+    let i = cfg.position(link)?;
+    Some(cfg.links[i].cfg.delay_ms)
 }
 
-/// The signals the figures and the table use (time: s since the recording's first stamp).
-#[derive(Default)]
-struct Signals {
-    x_1lo: Series,
-    f_1h: Series,
-    x_2lo: Series,
-    x_ee: Series,
-    xd_ee: Series,
-    f_ee: Series,
-    x_mp: Series,
-    xd_mp: Series,
-    x_1lo_rx: Series,
-    ee_true: Series,
-    mp_true: Series,
-    door: Series,
-    contact: Series,
-    h: Series,
-    /// Release − sender stamp on `teleop/t1/rx`, `teleop/t2/rx`, ms.
-    delay_t1: Series,
-    delay_t2: Series,
-    collisions: Option<u64>,
-    /// Sequence number of the first robot packet (1: the recording holds the law's start).
-    first_t2_seq: Option<u64>,
-}
-
-const TOPICS: [&str; 6] = [
-    "teleop/t1/tx",
-    "teleop/t2/tx",
-    "teleop/t1/rx",
-    "teleop/t2/rx",
-    "plant/wmm/truth",
-    "plant/wmm/state",
-];
-
-fn push(s: &mut Series, t: f64, v: Option<Vec<f64>>) {
-    if let Some(v) = v {
-        s.t.push(t);
-        s.v.push(v);
-    }
-}
-
-impl Signals {
-    fn add(&mut self, topic: &str, m: &Message, wmm: &tandem_model::Wmm) {
-        let t = m.log_time as f64 * 1e-9;
-        let v = &m.value;
-        let ch = |c: usize, f: &str| numbers(v, &format!("/channels/{c}/{f}"));
-        let delay = vec![m.publish_time.saturating_sub(m.log_time) as f64 * 1e-6];
-        if is_topic(topic, "teleop/t1/tx") {
-            push(&mut self.x_1lo, t, ch(0, "x"));
-            push(&mut self.f_1h, t, ch(0, "f"));
-            push(&mut self.x_2lo, t, ch(1, "x"));
-        } else if is_topic(topic, "teleop/t2/tx") {
-            if self.first_t2_seq.is_none() {
-                self.first_t2_seq = v.pointer("/header/seq").and_then(Value::as_u64);
-            }
-            push(&mut self.x_ee, t, ch(0, "x"));
-            push(&mut self.xd_ee, t, ch(0, "xd"));
-            push(&mut self.f_ee, t, ch(0, "f"));
-            push(&mut self.x_mp, t, ch(1, "x"));
-            push(&mut self.xd_mp, t, ch(1, "xd"));
-        } else if is_topic(topic, "teleop/t1/rx") {
-            // plotted at its arrival
-            push(&mut self.x_1lo_rx, m.publish_time as f64 * 1e-9, ch(0, "x"));
-            push(&mut self.delay_t1, t, Some(delay));
-        } else if is_topic(topic, "teleop/t2/rx") {
-            push(&mut self.delay_t2, t, Some(delay));
-        } else if is_topic(topic, "plant/wmm/truth") {
-            push(&mut self.ee_true, t, numbers(v, "/x_ee"));
-            push(&mut self.mp_true, t, numbers(v, "/mp_pose"));
-            push(&mut self.door, t, number(v, "/door_angle").map(|a| vec![a]));
-            push(&mut self.contact, t, numbers(v, "/contact_force"));
-            self.collisions = v.pointer("/collisions").and_then(Value::as_u64);
-        } else if is_topic(topic, "plant/wmm/state") {
-            let h = numbers(v, "/q").and_then(|q| manipulability(wmm, &q));
-            push(&mut self.h, t, h.map(|h| vec![h]));
-        }
-    }
-
-    /// Shifts every time base so `t0` (s) becomes 0 and applies the scalings.
-    fn finish(mut self, t0: f64, k: &Scales) -> Self {
-        for s in [
-            &mut self.x_1lo,
-            &mut self.f_1h,
-            &mut self.x_2lo,
-            &mut self.x_ee,
-            &mut self.xd_ee,
-            &mut self.f_ee,
-            &mut self.x_mp,
-            &mut self.xd_mp,
-            &mut self.x_1lo_rx,
-            &mut self.ee_true,
-            &mut self.mp_true,
-            &mut self.door,
-            &mut self.contact,
-            &mut self.h,
-            &mut self.delay_t1,
-            &mut self.delay_t2,
-        ] {
-            s.t.iter_mut().for_each(|t| *t -= t0);
-        }
-        self.x_1lo = self.x_1lo.scaled(&k.k_p1);
-        self.x_1lo_rx = self.x_1lo_rx.scaled(&k.k_p1);
-        self.f_1h = self.f_1h.scaled(&k.k_f1);
-        self.x_2lo = self.x_2lo.scaled(&k.k_p2);
-        self
-    }
-}
-
-/// The Sec. VI-B scenario of a trajectory-tracking run (`[controller] mode = "tracking"` in the
-/// recorded deployment), if it is one.
-fn tracking_scenario(rec: &Contents) -> Option<(u8, Scenario)> {
-    let doc: toml::Table = rec.deployment.get("toml")?.parse().ok()?;
-    let c = doc.get("controller")?;
-    if c.get("mode")?.as_str()? != "tracking" {
-        return None;
-    }
-    let n = u8::try_from(c.get("scenario")?.as_integer()?).ok()?;
-    Some((n, Scenario::by_number(n).ok()?))
-}
-
-/// Figs. 3/5/6 of a tracking run: x_ee and x_mp (the robot packets, relative to the origin the
-/// law took at its first activation) against the desired trajectories of Sec. VI-B, evaluated
-/// with the same functions the law uses on the law's clock, which starts at that activation:
-/// the first robot packet (packets leave only while the law is active; a re-activation keeps
-/// the origin and the clock).
-fn tracking(
-    n: u8,
-    sc: &Scenario,
-    x_ee: &Series,
-    x_mp: &Series,
-) -> Option<(Vec<Panel>, TrackingRow)> {
-    let t0 = *x_ee.t.first()?;
-    let d_ee: Vec<Vec<f64>> = x_ee
-        .t
-        .iter()
-        .map(|t| {
-            desired_ee(&Vector3::zeros(), sc.r_ee_m, t - t0)
-                .x_m
-                .as_slice()
-                .to_vec()
-        })
-        .collect();
-    let d_mp: Vec<Vec<f64>> = x_mp
-        .t
-        .iter()
-        .map(|t| {
-            desired_mp(&Vector2::zeros(), sc.r_mp_m, t - t0)
-                .x_m
-                .as_slice()
-                .to_vec()
-        })
-        .collect();
-    let err = |x: &Series, d: &[Vec<f64>]| -> Vec<f64> {
-        x.v.iter()
-            .zip(d)
-            .map(|(a, b)| norm(&a.iter().zip(b).map(|(a, b)| b - a).collect::<Vec<_>>()))
-            .collect()
-    };
-    let (e_ee, e_mp) = (err(x_ee, &d_ee), err(x_mp, &d_mp));
-    let half = |t: &[f64], e: &[f64]| {
-        let mid = t0 + 0.5 * (t.last().copied().unwrap_or(t0) - t0);
-        let tail: Vec<f64> = t
-            .iter()
-            .zip(e)
-            .filter(|(t, _)| **t >= mid)
-            .map(|(_, e)| *e)
-            .collect();
-        max_rms(&tail).map_or(f64::NAN, |m| m.0)
-    };
-    let (ee_max, ee_rms) = max_rms(&e_ee)?;
-    let (mp_max, mp_rms) = max_rms(&e_mp)?;
-    let row = TrackingRow {
-        scenario: n,
-        ee_error_max_mm: ee_max * 1e3,
-        ee_error_rms_mm: ee_rms * 1e3,
-        ee_error_max_second_half_mm: half(&x_ee.t, &e_ee) * 1e3,
-        mp_error_max_mm: mp_max * 1e3,
-        mp_error_rms_mm: mp_rms * 1e3,
-        mp_error_max_second_half_mm: half(&x_mp.t, &e_mp) * 1e3,
-        samples: e_ee.len(),
-    };
-    let desired = |x: &Series, d: Vec<Vec<f64>>| Series {
-        t: x.t.clone(),
-        v: d,
-    };
-    let panels = vec![
-        Panel {
-            title: format!("Scenario {n}: EE position x_ee vs desired (relative to the start)"),
-            y_label: "m".into(),
-            lines: axis_pair(&desired(x_ee, d_ee), x_ee, &["x", "y", "z"]),
-        },
-        Panel {
-            title: format!("Scenario {n}: MP position x_mp vs desired"),
-            y_label: "m".into(),
-            lines: axis_pair(&desired(x_mp, d_mp), x_mp, &["x", "y"]),
-        },
-        Panel {
-            title: "Tracking errors ‖xᵈ − x‖".into(),
-            y_label: "mm".into(),
-            lines: vec![
-                Line {
-                    label: "‖e_ee‖".into(),
-                    t: x_ee.t.clone(),
-                    y: e_ee.iter().map(|e| e * 1e3).collect(),
-                    color: COLORS[1],
-                    dashed: false,
-                },
-                Line {
-                    label: "‖e_mp‖".into(),
-                    t: x_mp.t.clone(),
-                    y: e_mp.iter().map(|e| e * 1e3).collect(),
-                    color: COLORS[2],
-                    dashed: false,
-                },
-            ],
-        },
-    ];
-    Some((panels, row))
-}
-
-/// Per axis: the desired value dashed, the actual solid, in one colour per axis.
-fn axis_pair(desired: &Series, actual: &Series, axes: &[&str]) -> Vec<Line> {
-    let mut lines = Vec::new();
-    for (i, a) in axes.iter().enumerate() {
-        lines.push(Line {
-            label: format!("{a}ᵈ"),
-            t: desired.t.clone(),
-            y: desired.component(i),
-            color: COLORS[i % COLORS.len()],
-            dashed: true,
-        });
-        lines.push(Line {
-            label: (*a).to_string(),
-            t: actual.t.clone(),
-            y: actual.component(i),
-            color: COLORS[i % COLORS.len()],
-            dashed: false,
-        });
-    }
-    lines
+/// The recorded deployment (`tandem.deployment` metadata: `toml`, `dir`).
+fn deployment(rec: &Contents) -> Result<(DeploymentConfig, PathBuf), String> {
+    let text = rec
+        .deployment
+        .get("toml")
+        .ok_or("no tandem.deployment metadata")?;
+    let dep = DeploymentConfig::from_toml(text).map_err(|e| e.to_string())?;
+    let dir = PathBuf::from(rec.deployment.get("dir").cloned().unwrap_or_default());
+    Ok((dep, dir))
 }
 
 /// Reads the recording `file` and writes its report's PNGs into `out_dir`.
 pub fn report_file(file: &Path, out_dir: &Path) -> Result<Report, String> {
     let bytes = tandem_recorder::read::read_file(file)?;
-    let wmm = tandem_model::Wmm::default();
-    let mut sig = Signals::default();
-    let rec = scan(
-        &bytes,
-        |t| TOPICS.iter().any(|tail| is_topic(t, tail)),
-        |topic, m| sig.add(topic, &m, &wmm),
-    )
-    .map_err(|e| format!("{}: {e}", file.display()))?;
-    report(&rec, sig, &file.display().to_string(), out_dir)
-}
-
-fn report(rec: &Contents, sig: Signals, file: &str, out_dir: &Path) -> Result<Report, String> {
     std::fs::create_dir_all(out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
+    let what = |e: tandem_runtime::Error| format!("{}: {e}", file.display());
+    // every link's release − sender stamp on teleop/<link>/rx, ms
+    let mut rx: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    let contents = scan(
+        &bytes,
+        |t| t.ends_with("/rx") && t.contains("/teleop/"),
+        |topic, m| {
+            let link = topic.rsplit('/').nth(1).unwrap_or_default();
+            rx.entry(link.to_owned())
+                .or_default()
+                .push(m.publish_time.saturating_sub(m.log_time) as f64 * 1e-6);
+        },
+    )
+    .map_err(what)?;
     let mut notes = Vec::new();
-    let k = scales(rec, &mut notes);
-    let duration_s = rec.span_s();
-    let Signals {
-        x_1lo,
-        f_1h,
-        x_2lo,
-        x_ee,
-        xd_ee,
-        f_ee,
-        x_mp,
-        xd_mp,
-        x_1lo_rx,
-        ee_true,
-        mp_true,
-        door,
-        contact,
-        h,
-        delay_t1: d1,
-        delay_t2: d2,
-        collisions,
-        first_t2_seq,
-    } = sig.finish(rec.first_ns as f64 * 1e-9, &k);
-
-    let mut table = Table::default();
     let mut plots = Vec::new();
-    let mut draw = |name: &str, title: &str, panels: Vec<Panel>| -> Result<(), String> {
-        let path = out_dir.join(name);
-        plot::figure(&path, title, &panels)?;
-        plots.push(path.display().to_string());
-        Ok(())
-    };
-
-    // Figs. 8 / 10: primary position and force tracking
-    if !x_1lo.is_empty() && !x_ee.is_empty() {
-        let Comparison { err, chi, .. } = compare(&x_1lo, &x_ee, &xd_ee, 3);
-        let (fe, chi_f) = if !f_1h.is_empty() && !f_ee.is_empty() {
-            let c = compare(&f_1h, &f_ee, &xd_ee, 3);
-            (c.err, c.chi)
-        } else {
-            (Vec::new(), Vec::new())
-        };
-        if let Some((max, rms)) = max_rms(&err) {
-            table.primary = Some(TaskRow {
-                task: "primary (EE)".into(),
-                position_error_max_mm: max * 1e3,
-                position_error_rms_mm: rms * 1e3,
-                force_error_max_n: max_rms(&fe).map(|m| m.0),
-                force_error_rms_n: max_rms(&fe).map(|m| m.1),
-                chi_p_s: max_rms(&chi).map(|m| m.0),
-                chi_f_ns_per_m: max_rms(&chi_f).map(|m| m.0),
-                samples: err.len(),
-            });
-        }
-        draw(
-            "fig8_primary_tracking.png",
-            "Primary task: k_p1 x_1lo vs x_ee (Fig. 8)",
-            axis_lines(
-                "EE",
-                &x_1lo,
-                &x_ee,
-                &["x", "y", "z"],
-                "k_p1 x_1lo",
-                "x_ee",
-                "m",
-            ),
-        )?;
-        if !f_1h.is_empty() && !f_ee.is_empty() {
-            draw(
-                "fig10_forces.png",
-                "Forces: k_f1 f_1h vs f_ee (Figs. 10/12)",
-                axis_lines(
-                    "force",
-                    &f_1h,
-                    &f_ee,
-                    &["x", "y", "z"],
-                    "k_f1 f_1h",
-                    "f_ee",
-                    "N",
-                ),
-            )?;
-        }
-    } else {
-        notes.push("no teleoperation packets: no primary tracking, forces".into());
-    }
-    // Fig. 9: secondary
-    if !x_2lo.is_empty() && !x_mp.is_empty() {
-        let Comparison { err, chi, .. } = compare(&x_2lo, &x_mp, &xd_mp, 2);
-        if let Some((max, rms)) = max_rms(&err) {
-            table.secondary = Some(TaskRow {
-                task: "secondary (MP)".into(),
-                position_error_max_mm: max * 1e3,
-                position_error_rms_mm: rms * 1e3,
-                force_error_max_n: None,
-                force_error_rms_n: None,
-                chi_p_s: max_rms(&chi).map(|m| m.0),
-                chi_f_ns_per_m: None,
-                samples: err.len(),
-            });
-        }
-        draw(
-            "fig9_secondary_tracking.png",
-            "Secondary task: k_p2 x_2lo vs x_mp (Fig. 9)",
-            axis_lines("MP", &x_2lo, &x_mp, &["x", "y"], "k_p2 x_2lo", "x_mp", "m"),
-        )?;
-    }
-    // Figs. 3/5/6: tracking runs against the desired trajectories; otherwise the trajectories
-    // the law's clock starts at its first packet: only a recording that holds it (a later file
-    // of a split recording does not) can be set against the desired trajectories
-    let scenario = tracking_scenario(rec);
-    if scenario.is_some() && first_t2_seq != Some(1) {
-        notes.push(
-            "tracking run recorded from after the law's start: no desired trajectories".into(),
-        );
-    }
-    let track = scenario
-        .filter(|_| first_t2_seq == Some(1))
-        .and_then(|(n, sc)| tracking(n, &sc, &x_ee, &x_mp));
-    if let Some((panels, row)) = track {
-        table.tracking = Some(row);
-        draw(
-            "fig3_trajectories.png",
-            "EE and MP trajectory tracking (Figs. 3/5/6)",
-            panels,
-        )?;
-    } else if !ee_true.is_empty() {
-        let mut panels = vec![
-            Panel {
-                title: "EE position (ground truth)".into(),
-                y_label: "m".into(),
-                lines: lines_of(&ee_true, &["x_ee", "y_ee", "z_ee"], 1.0),
-            },
-            Panel {
-                title: "MP pose (ground truth)".into(),
-                y_label: "m, rad".into(),
-                lines: lines_of(&mp_true, &["x_mp", "y_mp", "phi_mp"], 1.0),
-            },
-        ];
-        if !x_1lo.is_empty() {
-            let c = compare(&x_1lo, &x_ee, &xd_ee, 3);
-            panels.push(Panel {
-                title: "EE tracking error ‖k_p1 x_1lo − x_ee‖".into(),
-                y_label: "mm".into(),
-                lines: vec![Line {
-                    label: "‖e_ee‖".into(),
-                    t: c.t,
-                    y: c.err.iter().map(|e| e * 1e3).collect(),
-                    color: COLORS[1],
-                    dashed: false,
-                }],
-            });
-        }
-        draw(
-            "fig3_trajectories.png",
-            "EE and MP trajectories (Figs. 3/5/6)",
-            panels,
-        )?;
-    } else {
-        notes.push("no plant/wmm/truth: no trajectories, door, collisions".into());
-    }
-    // Figs. 4/7: manipulability
-    if !h.is_empty() {
-        let hs = h.component(0);
-        table.mean_h = Some(hs.iter().sum::<f64>() / hs.len() as f64);
-        draw(
-            "fig4_manipulability.png",
-            "Manipulability H = det(J_ma J_maᵀ) (Figs. 4/7)",
-            vec![Panel {
-                title: "H".into(),
-                y_label: "H".into(),
-                lines: lines_of(&h, &["H"], 1.0),
-            }],
-        )?;
-    }
-    // door, contact force, collisions
-    if !door.is_empty() {
-        let angles = door.component(0);
-        let max = angles.iter().copied().fold(0.0f64, f64::max);
-        table.door_angle_deg = Some(max.to_degrees());
-        table.collisions = collisions;
-        if max > DOOR_MOVED_RAD {
-            let t_open = door
-                .t
-                .iter()
-                .zip(&angles)
-                .find(|(_, a)| **a >= 0.95 * max)
-                .map(|(t, _)| *t);
-            let start = x_1lo.v.first().and_then(|x0| {
-                x_1lo
-                    .t
-                    .iter()
-                    .zip(&x_1lo.v)
-                    .find(|(_, x)| {
-                        let d: Vec<f64> = x.iter().zip(x0).map(|(a, b)| a - b).collect();
-                        norm(&d) > 1e-3
-                    })
-                    .map(|(t, _)| *t)
-            });
-            table.execution_time_s = t_open.map(|t| t - start.unwrap_or(0.0));
-        }
-        let mut panels = vec![Panel {
-            title: "Door angle".into(),
-            y_label: "deg".into(),
-            lines: lines_of(&door, &["door angle"], 1f64.to_degrees()),
-        }];
-        if !contact.is_empty() {
-            panels.push(Panel {
-                title: "EE contact force (ground truth)".into(),
-                y_label: "N".into(),
-                lines: lines_of(&contact, &["f_x", "f_y", "f_z"], 1.0),
-            });
-        }
-        draw("door.png", "Door opening", panels)?;
-    }
-    // Fig. 11: tracking under delay
+    let mut sections = BTreeMap::new();
     let mut delays = Vec::new();
-    for (dir, d) in [("t1", &d1), ("t2", &d2)] {
-        if d.is_empty() {
-            continue;
+    match deployment(&contents) {
+        Ok((dep, dir)) => {
+            let rec = Recording {
+                bytes: &bytes,
+                contents: &contents,
+                deployment: &dep,
+                dir: &dir,
+                out_dir,
+            };
+            for scheme in schemes(&dep) {
+                let Some((_, f)) = SECTIONS.iter().find(|(n, _)| *n == scheme.name()) else {
+                    notes.push(format!(
+                        "scheme {}: no report section ({})",
+                        scheme.name(),
+                        scheme.report().table
+                    ));
+                    continue;
+                };
+                match f(&rec) {
+                    Ok(s) => {
+                        plots.extend(s.plots.iter().cloned());
+                        sections.insert(scheme.name().to_owned(), s);
+                    }
+                    Err(e) => notes.push(format!("scheme {}: {e}", scheme.name())),
+                }
+            }
+            for l in &dep.links {
+                let Some(d) = rx.get_mut(&l.name) else {
+                    continue;
+                };
+                delays.push(DelayRow {
+                    direction: l.name.clone(),
+                    configured_ms: configured_delay_ms(&dep, &l.name),
+                    measured_p50_ms: median(d),
+                    samples: d.len(),
+                });
+            }
         }
-        delays.push(DelayRow {
-            direction: dir.into(),
-            configured_ms: configured_delay(rec, dir),
-            measured_p50_ms: median(&mut d.component(0)),
-            samples: d.t.len(),
-        });
+        Err(e) => notes.push(format!("recorded deployment: {e}; no scheme sections")),
     }
-    if delays.iter().any(|d| d.configured_ms.unwrap_or(0.0) > 0.0) && !x_1lo_rx.is_empty() {
-        let mut panels = vec![Panel {
-            title: "EE x: sent, received at the robot site, x_ee".into(),
-            y_label: "m".into(),
-            lines: vec![
-                Line {
-                    label: "k_p1 x_1lo (sent)".into(),
-                    t: x_1lo.t.clone(),
-                    y: x_1lo.component(0),
-                    color: COLORS[1],
-                    dashed: true,
-                },
-                Line {
-                    label: "k_p1 x_1lo (received, T1)".into(),
-                    t: x_1lo_rx.t.clone(),
-                    y: x_1lo_rx.component(0),
-                    color: COLORS[2],
-                    dashed: false,
-                },
-                Line {
-                    label: "x_ee".into(),
-                    t: x_ee.t.clone(),
-                    y: x_ee.component(0),
-                    color: COLORS[0],
-                    dashed: false,
-                },
-            ],
-        }];
-        panels.push(Panel {
-            title: "Measured delay (release − sender stamp)".into(),
-            y_label: "ms".into(),
-            lines: vec![
-                Line {
-                    label: "T1".into(),
-                    t: d1.t.clone(),
-                    y: d1.component(0),
-                    color: COLORS[3],
-                    dashed: false,
-                },
-                Line {
-                    label: "T2".into(),
-                    t: d2.t.clone(),
-                    y: d2.component(0),
-                    color: COLORS[4],
-                    dashed: false,
-                },
-            ],
-        });
-        draw(
-            "fig11_delay_tracking.png",
-            "Tracking under delay (Fig. 11)",
-            panels,
-        )?;
-    }
-    let channels = channel_rows(rec);
+    let channels = channel_rows(&contents);
     let queue_drops = channels.iter().map(|c| c.queue_drops).sum();
-    if rec.recorder.is_none() {
+    if contents.recorder.is_none() {
         notes.push("the recorder's final counts are missing (unfinished file)".into());
     }
-    if let Some(t) = &rec.truncated {
+    if let Some(t) = &contents.truncated {
         notes.push(format!("file ends early: {t}"));
     }
     Ok(Report {
-        file: file.to_owned(),
-        deployment: rec.deployment.get("name").cloned().unwrap_or_default(),
+        file: file.display().to_string(),
+        deployment: contents.deployment.get("name").cloned().unwrap_or_default(),
         out_dir: out_dir.display().to_string(),
-        duration_s,
+        duration_s: contents.span_s(),
         plots,
-        table,
+        sections,
         delays,
         channels,
         queue_drops,
         notes,
     })
+}
+
+/// The schemes of the deployment's sites, each once, in site order.
+fn schemes(dep: &DeploymentConfig) -> Vec<&'static dyn tandem_daemon::scheme::Scheme> {
+    let mut out: Vec<&'static dyn tandem_daemon::scheme::Scheme> = Vec::new();
+    for s in &dep.sites {
+        if let Ok((scheme, _)) = tandem_daemon::scheme::site_role(dep, s) {
+            if !out.iter().any(|x| x.name() == scheme.name()) {
+                out.push(scheme);
+            }
+        }
+    }
+    out
 }
 
 /// Default output directory: `<file stem>-report` next to the file.
@@ -894,46 +271,13 @@ pub fn render(r: &Report) -> String {
         "report of {} (deployment {}, {:.1} s)",
         r.file, r.deployment, r.duration_s
     );
-    let _ = writeln!(
-        s,
-        "\n{:<16} {:>10} {:>10} {:>10} {:>10} {:>8} {:>11}",
-        "task", "pos max mm", "pos RMS mm", "f max N", "f RMS N", "χ_p s", "χ_f N·s/m"
-    );
-    for row in [&r.table.primary, &r.table.secondary].into_iter().flatten() {
-        let _ = writeln!(
-            s,
-            "{:<16} {:>10.2} {:>10.2} {:>10} {:>10} {:>8} {:>11}",
-            row.task,
-            row.position_error_max_mm,
-            row.position_error_rms_mm,
-            opt(row.force_error_max_n, 2),
-            opt(row.force_error_rms_n, 2),
-            opt(row.chi_p_s, 3),
-            opt(row.chi_f_ns_per_m, 2)
-        );
+    for (name, sec) in &r.sections {
+        let about = tandem_daemon::scheme::find(name).map_or("", |x| x.report().table);
+        let _ = write!(s, "\n{name}: {about}\n{}", sec.text);
+        for n in &sec.notes {
+            let _ = writeln!(s, "note ({name}): {n}");
+        }
     }
-    if let Some(tr) = &r.table.tracking {
-        let _ = writeln!(
-            s,
-            "Scenario {} tracking ‖xᵈ − x‖: EE max {:.2} mm (second half {:.2}), RMS {:.2} mm; MP max {:.2} mm (second half {:.2}), RMS {:.2} mm",
-            tr.scenario,
-            tr.ee_error_max_mm,
-            tr.ee_error_max_second_half_mm,
-            tr.ee_error_rms_mm,
-            tr.mp_error_max_mm,
-            tr.mp_error_max_second_half_mm,
-            tr.mp_error_rms_mm
-        );
-    }
-    let t = &r.table;
-    let _ = writeln!(
-        s,
-        "execution time {} s, mean H {}, MP–obstacle collisions {}, door angle {} deg",
-        opt(t.execution_time_s, 1),
-        opt(t.mean_h, 4),
-        t.collisions.map_or("-".into(), |c| c.to_string()),
-        opt(t.door_angle_deg, 1)
-    );
     for d in &r.delays {
         let _ = writeln!(
             s,
@@ -964,4 +308,30 @@ pub fn render(r: &Report) -> String {
         let _ = writeln!(s, "note: {n}");
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_section_belongs_to_a_registered_scheme() {
+        for (name, _) in SECTIONS {
+            assert!(
+                tandem_daemon::scheme::find(name).is_some(),
+                "{name}: {:?}",
+                tandem_daemon::scheme::names()
+            );
+        }
+    }
+
+    #[test]
+    fn sections_follow_the_sites_schemes_and_delays_come_from_the_relay_config() {
+        let dep = DeploymentConfig::from_toml(crate::DEFAULT_DEPLOYMENT).unwrap();
+        let names: Vec<_> = schemes(&dep).iter().map(|s| s.name()).collect();
+        assert_eq!(names, ["seed000"]);
+        assert_eq!(configured_delay_ms(&dep, "t1"), Some(50.0));
+        assert_eq!(configured_delay_ms(&dep, "t2"), Some(70.0));
+        assert_eq!(configured_delay_ms(&dep, "nope"), None);
+    }
 }

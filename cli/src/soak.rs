@@ -14,6 +14,7 @@
 //! [`RSS_GROWTH_BOUND_KIB`] plus [`RSS_GROWTH_BOUND_FRAC`] × start of any process, a recorder
 //! queue drop, or a recorded channel below [`MIN_RECORDED_RATIO`] of what its publishers sent.
 
+use crate::summary::Summary;
 use crate::up::{self, DirectionReport, UpOptions, UpReport};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -125,8 +126,13 @@ pub struct ProcessSoak {
     pub exit_code: Option<i32>,
     pub cycles: u64,
     pub overruns: u64,
+    /// Watchdog trips after an endpoint was live (faults).
     pub watchdog_trips: u64,
-    /// Inputs that came back after a watchdog trip.
+    /// Endpoints waited for at start, before their first valid input (not faults).
+    pub startup_waits: u64,
+    /// Safe states a controller asked for (its inputs went stale, an e-stop, its stop).
+    pub safe_requests: u64,
+    /// Endpoints that came back after a fault.
     pub recoveries: u64,
     pub rss_start_kib: Option<u64>,
     pub rss_end_kib: Option<u64>,
@@ -172,7 +178,13 @@ pub struct SoakReport {
     pub duration_s: f64,
     pub cycles: u64,
     pub overruns: u64,
+    /// Watchdog trips after an endpoint was live (faults), over every process.
     pub watchdog_trips: u64,
+    /// Start-up waits (endpoints waited for before their first valid input), not faults.
+    pub startup_waits: u64,
+    /// Safe states the controllers asked for (the orderly stop included).
+    pub safe_requests: u64,
+    /// Faults recovered.
     pub recoveries: u64,
     pub processes: Vec<ProcessSoak>,
     pub relay: Vec<RelayAccuracy>,
@@ -291,24 +303,6 @@ fn rss_kib(pid: i32) -> Option<u64> {
         .ok()
 }
 
-/// Sums, over every watchdog record (`{trips, recoveries}`) in `v`, the recoveries after a
-/// trip (the first activation counts as a recovery in the record, not here).
-fn recoveries(v: &serde_json::Value) -> u64 {
-    match v {
-        serde_json::Value::Object(o) => {
-            if let (Some(t), Some(r)) = (
-                o.get("trips").and_then(|x| x.as_u64()),
-                o.get("recoveries").and_then(|x| x.as_u64()),
-            ) {
-                return t.min(r.saturating_sub(1));
-            }
-            o.values().map(recoveries).sum()
-        }
-        serde_json::Value::Array(a) => a.iter().map(recoveries).sum(),
-        _ => 0,
-    }
-}
-
 fn accuracy(name: &str, d: &Option<DirectionReport>) -> Option<RelayAccuracy> {
     let d = d.as_ref()?;
     Some(RelayAccuracy {
@@ -365,12 +359,12 @@ fn cyclictest_summary(out: &str) -> serde_json::Value {
 }
 
 /// Runs the soak; `stop` ends it early.
-pub fn soak(opts: &SoakOptions, stop: Arc<AtomicBool>) -> Result<SoakReport, String> {
+pub fn soak(
+    opts: &SoakOptions,
+    stop: Arc<AtomicBool>,
+) -> Result<SoakReport, tandem_runtime::Error> {
     if !(opts.duration_s.is_finite() && opts.duration_s > 0.0) {
-        return Err(format!(
-            "--duration = {}: a positive duration",
-            opts.duration_s
-        ));
+        return Err(format!("--duration = {}: a positive duration", opts.duration_s).into());
     }
     let (dir, temp_dir) = match &opts.config {
         Some(p) => (
@@ -392,7 +386,7 @@ pub fn soak(opts: &SoakOptions, stop: Arc<AtomicBool>) -> Result<SoakReport, Str
         .unwrap_or("soak")
         .to_owned();
     let file = dir.join(format!(".tandem-soak-{name}-{}.toml", std::process::id()));
-    let text = toml::to_string(&table).map_err(|e| e.to_string())?;
+    let text = toml::to_string(&table)?;
     std::fs::write(&file, text).map_err(|e| format!("{}: {e}", file.display()))?;
     std::fs::create_dir_all(&opts.out_dir)
         .map_err(|e| format!("{}: {e}", opts.out_dir.display()))?;
@@ -557,15 +551,17 @@ fn summarise(
                     }
                 ));
             }
+            let figures = s.map(Summary::loop_figures).unwrap_or_default();
+            let live = s.map(Summary::liveness).unwrap_or_default();
             ProcessSoak {
                 name: p.name.clone(),
                 exit_code: p.exit_code,
-                cycles: s.map_or(0, |s| s.cycles),
-                overruns: s.map_or(0, |s| s.overruns),
-                watchdog_trips: s.map_or(0, |s| s.watchdog_trips),
-                recoveries: s.map_or(0, |s| {
-                    recoveries(&serde_json::Value::Object(s.extra.clone()))
-                }),
+                cycles: figures.cycles,
+                overruns: figures.overruns,
+                watchdog_trips: figures.watchdog_trips,
+                startup_waits: live.startup_waits,
+                safe_requests: live.safe_requests,
+                recoveries: live.recoveries,
                 rss_start_kib: start,
                 rss_end_kib: end,
                 rss_bound_kib: bound,
@@ -576,11 +572,9 @@ fn summarise(
         .processes
         .iter()
         .find(|p| p.name == "tandem-record")
-        .and_then(|p| p.summary.as_ref());
-    let stats: Vec<tandem_recorder::ChannelStats> = recorder
-        .and_then(|s| s.extra.get("channels"))
-        .and_then(|v| serde_json::from_value(v.clone()).ok())
-        .unwrap_or_default();
+        .and_then(|p| p.summary.as_ref()?.recorder())
+        .map(|s| &s.extra.kind);
+    let stats: &[tandem_recorder::ChannelStats] = recorder.map_or(&[], |r| &r.channels);
     if recorder.is_none() {
         failures.push("no recorder summary".into());
     }
@@ -635,6 +629,8 @@ fn summarise(
         cycles: processes.iter().map(|p| p.cycles).sum(),
         overruns: processes.iter().map(|p| p.overruns).sum(),
         watchdog_trips: processes.iter().map(|p| p.watchdog_trips).sum(),
+        startup_waits: processes.iter().map(|p| p.startup_waits).sum(),
+        safe_requests: processes.iter().map(|p| p.safe_requests).sum(),
         recoveries: processes.iter().map(|p| p.recoveries).sum(),
         processes,
         relay,
@@ -642,10 +638,7 @@ fn summarise(
         min_recorded_ratio: min_ratio,
         queue_drops,
         recording: r.recording.clone(),
-        recording_files: recorder
-            .and_then(|s| s.extra.get("files"))
-            .and_then(|v| serde_json::from_value(v.clone()).ok())
-            .unwrap_or_default(),
+        recording_files: recorder.map_or_else(Vec::new, |r| r.files.clone()),
         checkpoints,
         cyclictest,
         ok: failures.is_empty(),
@@ -671,24 +664,36 @@ pub fn render(r: &SoakReport) -> String {
     );
     let _ = writeln!(
         s,
-        "cycles {}, overruns {}, watchdog trips {}, recoveries {}",
-        r.cycles, r.overruns, r.watchdog_trips, r.recoveries
+        "cycles {}, overruns {}, watchdog faults {} (recovered {}); not faults: start-up waits {}, requested safe states {}",
+        r.cycles, r.overruns, r.watchdog_trips, r.recoveries, r.startup_waits, r.safe_requests
     );
     let _ = writeln!(
         s,
-        "{:<22} {:>4} {:>9} {:>8} {:>6} {:>6} {:>10} {:>10} {:>10}",
-        "process", "exit", "cycles", "overruns", "trips", "recov", "RSS0 KiB", "RSS1 KiB", "bound"
+        "{:<22} {:>4} {:>9} {:>8} {:>6} {:>6} {:>6} {:>6} {:>10} {:>10} {:>10}",
+        "process",
+        "exit",
+        "cycles",
+        "overruns",
+        "waits",
+        "faults",
+        "recov",
+        "safe",
+        "RSS0 KiB",
+        "RSS1 KiB",
+        "bound"
     );
     for p in &r.processes {
         let _ = writeln!(
             s,
-            "{:<22} {:>4} {:>9} {:>8} {:>6} {:>6} {:>10} {:>10} {:>10}",
+            "{:<22} {:>4} {:>9} {:>8} {:>6} {:>6} {:>6} {:>6} {:>10} {:>10} {:>10}",
             p.name,
             p.exit_code.map_or("-".into(), |c| c.to_string()),
             p.cycles,
             p.overruns,
+            p.startup_waits,
             p.watchdog_trips,
             p.recoveries,
+            p.safe_requests,
             kib(p.rss_start_kib),
             kib(p.rss_end_kib),
             kib(p.rss_bound_kib.zip(p.rss_start_kib).map(|(b, a)| a + b)),

@@ -50,15 +50,12 @@ fn from_record(s: &Status) -> ProcessStatus {
 }
 
 /// Collects status records for `window`, keeping the newest per process.
-pub fn snapshot(deployment: &str, window: Duration) -> Result<Vec<ProcessStatus>, String> {
-    let ports = Ports::open(deployment, &format!("tandem-status-{}", std::process::id()))
-        .map_err(|e| e.to_string())?;
-    let sub = ports
-        .subscriber::<Status>(
-            &ports.names.status().map_err(|e| e.to_string())?,
-            ChannelKind::Shared,
-        )
-        .map_err(|e| e.to_string())?;
+pub fn snapshot(
+    deployment: &str,
+    window: Duration,
+) -> Result<Vec<ProcessStatus>, tandem_runtime::Error> {
+    let ports = Ports::open(deployment, &format!("tandem-status-{}", std::process::id()))?;
+    let sub = ports.subscriber::<Status>(&ports.names.status()?, ChannelKind::Shared)?;
     let mut latest: BTreeMap<String, ProcessStatus> = BTreeMap::new();
     let t = Instant::now();
     while t.elapsed() < window {

@@ -9,6 +9,7 @@
 //! exits on its own during the run fails the run and stops the others.
 
 use crate::lockstep::{LockstepReport, Stepped};
+use crate::summary::Summary;
 use serde::Serialize;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -16,7 +17,6 @@ use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-use tandem_runtime::summary::ProcessSummary;
 use tandem_runtime::DeploymentConfig;
 
 /// Time a process gets between SIGTERM and SIGKILL.
@@ -50,7 +50,7 @@ pub struct ProcessReport {
     pub killed: bool,
     /// Exited before it was asked to stop.
     pub exited_early: bool,
-    pub summary: Option<ProcessSummary>,
+    pub summary: Option<Summary>,
 }
 
 /// Configured and measured delay of one relay direction.
@@ -95,7 +95,7 @@ pub struct UpReport {
 struct Proc {
     name: String,
     child: Child,
-    summary: Arc<Mutex<Option<ProcessSummary>>>,
+    summary: Arc<Mutex<Option<Summary>>>,
     reader: Option<std::thread::JoinHandle<()>>,
     exit_code: Option<i32>,
     exited: bool,
@@ -160,10 +160,14 @@ fn spawn(bin: &Path, name: &str, args: &[&str]) -> Result<Proc, String> {
     let summary = Arc::new(Mutex::new(None));
     let out = child.stdout.take();
     let slot = Arc::clone(&summary);
+    let kind = bin
+        .file_name()
+        .map(|b| b.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let reader = out.map(|o| {
         std::thread::spawn(move || {
             for line in BufReader::new(o).lines().map_while(Result::ok) {
-                if let Some(s) = ProcessSummary::parse_line(&line) {
+                if let Some(s) = Summary::parse_line(&kind, &line) {
                     if let Ok(mut g) = slot.lock() {
                         *g = Some(s);
                     }
@@ -221,76 +225,15 @@ fn stop_process(p: &mut Proc) {
     }
 }
 
-/// Removes the per-prefix global management segment iceoryx2 0.10 creates on first use and never
-/// removes (`<prefix><hash>_node.*.global_mgmt` in `/dev/shm`), once no node of the deployment is
-/// alive any more. Everything else iceoryx2 cleans up itself when its nodes exit.
-pub fn remove_global_segment(deployment: &str) {
-    let Ok(dep) = tandem_ipc::DeploymentName::new(deployment) else {
-        return;
-    };
-    let names = tandem_ipc::ServiceNames::new(dep.clone());
-    let Ok(config) = names.iceoryx_config() else {
-        return;
-    };
-    let mut alive = 0usize;
-    let listed = iceoryx2::node::Node::<tandem_runtime::ports::Svc>::list(&config, |n| {
-        if !matches!(n, iceoryx2::node::NodeState::Dead(_)) {
-            alive += 1;
-        }
-        iceoryx2::prelude::CallbackProgression::Continue
-    });
-    if listed.is_err() || alive > 0 {
-        return;
-    }
-    let prefix = dep.resource_prefix();
-    let Ok(rd) = std::fs::read_dir("/dev/shm") else {
-        return;
-    };
-    for e in rd.flatten() {
-        let n = e.file_name().to_string_lossy().into_owned();
-        if n.starts_with(&prefix) && n.ends_with(".global_mgmt") {
-            let _ = std::fs::remove_file(e.path());
-        }
-    }
-}
+use tandem_runtime::cleanup::{leftover_resources, remove_global_segment};
 
-/// iceoryx2 files carrying the deployment's prefix (in `/dev/shm` and iceoryx2's root).
-pub fn leftover_resources(deployment: &str) -> Vec<String> {
-    let Ok(dep) = tandem_ipc::DeploymentName::new(deployment) else {
-        return Vec::new();
-    };
-    let prefix = dep.resource_prefix();
-    let mut found = Vec::new();
-    let scan = |dir: &Path, depth: u32, found: &mut Vec<String>| {
-        fn walk(dir: &Path, depth: u32, prefix: &str, found: &mut Vec<String>) {
-            let Ok(rd) = std::fs::read_dir(dir) else {
-                return;
-            };
-            for e in rd.flatten() {
-                let p = e.path();
-                let name = e.file_name().to_string_lossy().into_owned();
-                if name.starts_with(prefix) {
-                    found.push(p.display().to_string());
-                } else if depth > 0 && p.is_dir() {
-                    walk(&p, depth - 1, prefix, found);
-                }
-            }
-        }
-        walk(dir, depth, &prefix, found);
-    };
-    scan(Path::new("/dev/shm"), 0, &mut found);
-    scan(Path::new("/tmp/iceoryx2"), 4, &mut found);
-    found.sort();
-    found
-}
-
-fn direction(s: Option<&ProcessSummary>, key: &str) -> Option<DirectionReport> {
-    let v = s?.extra.get(key)?;
+fn direction(s: Option<&tandem_relay::summary::Summary>, link: &str) -> Option<DirectionReport> {
+    let h = s?.extra.kind.link(link)?;
     Some(DirectionReport {
-        configured_ms: v.get("configured_delay_ms")?.as_f64()?,
-        measured_p50_ms: v.get("measured_delay_ms")?.get("p50")?.as_f64()?,
-        measured_p99_ms: v.get("measured_delay_ms")?.get("p99")?.as_f64()?,
-        delivered: v.get("delivered")?.as_u64()?,
+        configured_ms: h.configured_delay_ms,
+        measured_p50_ms: h.measured_delay_ms.p50,
+        measured_p99_ms: h.measured_delay_ms.p99,
+        delivered: h.delivered,
     })
 }
 
@@ -309,7 +252,9 @@ pub fn embedded_default_dir() -> Result<PathBuf, String> {
 }
 
 /// Loads the deployment (file or embedded default), applying the name and clock overrides.
-pub fn load_deployment(opts: &UpOptions) -> Result<(String, DeploymentConfig), String> {
+pub fn load_deployment(
+    opts: &UpOptions,
+) -> Result<(String, DeploymentConfig), tandem_runtime::Error> {
     let text = match &opts.config {
         Some(p) => std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?,
         None => crate::DEFAULT_DEPLOYMENT.to_owned(),
@@ -323,7 +268,7 @@ pub fn load_deployment(opts: &UpOptions) -> Result<(String, DeploymentConfig), S
     if let Some(c) = &opts.clock {
         table.insert("clock".into(), toml::Value::String(c.clone()));
     }
-    let text = toml::to_string(&table).map_err(|e| e.to_string())?;
+    let text = toml::to_string(&table)?;
     let dep = DeploymentConfig::from_toml(&text).map_err(|e| format!("config: {e}"))?;
     Ok((text, dep))
 }
@@ -372,7 +317,7 @@ pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
     let relay = summaries
         .iter()
         .find(|p| p.name == "tandem-relay")
-        .and_then(|p| p.summary.as_ref());
+        .and_then(|p| p.summary.as_ref()?.relay());
     remove_global_segment(&dep.name);
     let leftover = leftover_resources(&dep.name);
     let ok = summaries
@@ -482,7 +427,7 @@ fn run_processes(
 fn joined(procs: &mut [Proc], stepped: &mut Option<Stepped>) -> Result<(), String> {
     let Some(s) = stepped else { return Ok(()) };
     let name = procs.last().map(|p| p.name.clone()).unwrap_or_default();
-    s.joined(&name, &mut || first_exit(procs))
+    Ok(s.joined(&name, &mut || first_exit(procs))?)
 }
 
 /// Names the first process that exited unasked (and marks it so).
@@ -586,7 +531,7 @@ pub fn render(r: &UpReport) -> String {
     );
     for p in &r.processes {
         let code = p.exit_code.map_or("-".to_string(), |c| c.to_string());
-        match &p.summary {
+        match p.summary.as_ref().map(Summary::loop_figures) {
             Some(x) => {
                 let _ = writeln!(
                     s,

@@ -93,7 +93,14 @@ impl ControllerConfig {
                 "1, 2 or 3",
             ));
         }
-        let gains = if cfg.profile.ends_with(".toml") {
+        // a scheme with its own profiles (seed 003) reads them itself; the seed-000 gains
+        // stay at their default for it
+        let own = crate::scheme::find(&cfg.law).is_some_and(|s| {
+            s.profiles() != crate::gains::PROFILES && s.profiles().contains(&cfg.profile.as_str())
+        });
+        let gains = if own {
+            Gains::default_profile()
+        } else if cfg.profile.ends_with(".toml") {
             let p = std::path::Path::new(&cfg.profile);
             let p = match base {
                 Some(b) if p.is_relative() => b.join(p),
@@ -264,7 +271,7 @@ mod tests {
             std::path::Path::new("."),
         )
         .unwrap_err();
-        assert_eq!(e.field, "scenario.secondary.frame_rotation");
+        assert_eq!(e.path, "scenario.secondary.frame_rotation");
         assert!(e.allowed.contains("orthonormal"), "{e}");
     }
 }

@@ -10,8 +10,8 @@
 //! Diagonal gains are written as a scalar (all axes equal, as the paper's tables do) or as an
 //! array with one value per axis, e.g. `k_gain = [12.0, 12.0, 8.0]`.
 
-use std::fmt;
 use std::path::Path;
+use tandem_runtime::error::FieldError;
 
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
@@ -57,7 +57,7 @@ impl AxisGain {
         match self {
             AxisGain::Scalar(v) => Ok(SVector::repeat(*v)),
             AxisGain::PerAxis(v) if v.len() == N => Ok(SVector::from_column_slice(v)),
-            AxisGain::PerAxis(v) => Err(GainsError::invalid(
+            AxisGain::PerAxis(v) => Err(invalid(
                 path,
                 format!("{v:?}"),
                 format!(
@@ -84,7 +84,7 @@ impl AxisGain {
         self.to_svector::<N>(path)?;
         for &v in self.values() {
             if !v.is_finite() || !ok(v) {
-                return Err(GainsError::invalid(path, fmt_num(v), allowed.to_string()));
+                return Err(invalid(path, fmt_num(v), allowed.to_string()));
             }
         }
         Ok(())
@@ -95,59 +95,33 @@ fn fmt_num(v: f64) -> String {
     format!("{v}")
 }
 
-/// A gains file or profile that could not be loaded.
-#[derive(Debug, Clone, PartialEq)]
-pub enum GainsError {
-    /// A field is out of range: `path = value: allowed`.
-    Invalid {
-        /// Dotted path, e.g. `profile.primary.lambda_per_s`.
-        path: String,
-        /// The offending value as written.
-        value: String,
-        /// What is allowed.
-        allowed: String,
-    },
-    /// The TOML did not parse or has unknown/missing fields.
-    Parse(String),
-    /// No embedded profile has this name.
-    UnknownProfile(String),
-    /// The file could not be read.
-    Io(String),
-    /// A section this use needs is absent (e.g. `primary` in the Table I profile).
-    Missing(String),
+/// A refused gains file or profile field (the config-wide [`FieldError`]).
+pub type GainsError = FieldError;
+
+/// A field out of range: `path = value: allowed`.
+fn invalid(path: &str, value: String, allowed: String) -> GainsError {
+    FieldError::new(path, value, allowed)
 }
 
-impl GainsError {
-    fn invalid(path: &str, value: String, allowed: String) -> Self {
-        GainsError::Invalid {
-            path: path.to_string(),
-            value,
-            allowed,
-        }
-    }
+/// No embedded profile has this name.
+fn unknown_profile(name: &str) -> GainsError {
+    FieldError::new(
+        "profile",
+        format!("{name:?}"),
+        format!(
+            "unknown profile, must be one of {}",
+            PROFILE_NAMES.join(", ")
+        ),
+    )
 }
 
-impl fmt::Display for GainsError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            GainsError::Invalid {
-                path,
-                value,
-                allowed,
-            } => write!(f, "{path} = {value}: {allowed}"),
-            GainsError::Parse(m) => write!(f, "invalid gains file: {m}"),
-            GainsError::UnknownProfile(n) => write!(
-                f,
-                "unknown profile {n:?}: must be one of {}",
-                PROFILE_NAMES.join(", ")
-            ),
-            GainsError::Io(m) => write!(f, "cannot read gains file: {m}"),
-            GainsError::Missing(s) => write!(f, "profile.{s}: section missing (required here)"),
-        }
-    }
+/// A section this use needs is absent (e.g. `primary` in the Table I profile).
+pub fn missing(section: &str) -> GainsError {
+    FieldError::without_value(
+        format!("profile.{section}"),
+        "section missing (required here)",
+    )
 }
-
-impl std::error::Error for GainsError {}
 
 /// Filter (17) bandwidth.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -269,7 +243,7 @@ fn check_scalar(
     if v.is_finite() && ok(v) {
         Ok(())
     } else {
-        Err(GainsError::invalid(path, fmt_num(v), allowed.to_string()))
+        Err(invalid(path, fmt_num(v), allowed.to_string()))
     }
 }
 
@@ -289,7 +263,7 @@ impl TeleopSubsystemGains {
         for i in 0..N {
             let bound = epsilon_lower_bound(lam[i], c);
             if eps[i] <= bound {
-                return Err(GainsError::invalid(
+                return Err(invalid(
                     &p("epsilon"),
                     fmt_num(eps[i]),
                     format!("must be > -2 - lambda/C = {bound:.4} (Eqs. (42)/(43)) on axis {i}"),
@@ -339,7 +313,7 @@ impl Gains {
             "stable" => STABLE_TOML,
             "table1" => TABLE1_TOML,
             "table2" => TABLE2_TOML,
-            other => return Err(GainsError::UnknownProfile(other.to_string())),
+            other => return Err(unknown_profile(other)),
         };
         Self::from_toml_str(text)
     }
@@ -351,14 +325,19 @@ impl Gains {
 
     /// Loads and validates a profile file.
     pub fn from_path(path: &Path) -> Result<Gains, GainsError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| GainsError::Io(format!("{}: {e}", path.display())))?;
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            FieldError::without_value(
+                "gains",
+                format!("cannot read gains file {}: {e}", path.display()),
+            )
+        })?;
         Self::from_toml_str(&text)
     }
 
     /// Parses and validates profile TOML.
     pub fn from_toml_str(text: &str) -> Result<Gains, GainsError> {
-        let g: Gains = toml::from_str(text).map_err(|e| GainsError::Parse(e.to_string()))?;
+        let g: Gains = toml::from_str(text)
+            .map_err(|e| FieldError::without_value("gains", format!("invalid gains file: {e}")))?;
         g.validate()?;
         Ok(g)
     }
@@ -428,7 +407,7 @@ impl Gains {
     pub fn primary_gains(&self) -> Result<TeleopGains<N1>, GainsError> {
         self.primary
             .as_ref()
-            .ok_or_else(|| GainsError::Missing("primary".into()))?
+            .ok_or_else(|| missing("primary"))?
             .to_teleop_gains("profile.primary", self.filter.bandwidth_rad_s)
     }
 
@@ -436,7 +415,7 @@ impl Gains {
     pub fn secondary_gains(&self) -> Result<TeleopGains<N2>, GainsError> {
         self.secondary
             .as_ref()
-            .ok_or_else(|| GainsError::Missing("secondary".into()))?
+            .ok_or_else(|| missing("secondary"))?
             .to_teleop_gains("profile.secondary", self.filter.bandwidth_rad_s)
     }
 
@@ -484,10 +463,9 @@ mod tests {
             let g = Gains::from_profile_name(name).unwrap_or_else(|e| panic!("{name}: {e}"));
             assert_eq!(g.name, name);
         }
-        assert!(matches!(
-            Gains::from_profile_name("nope"),
-            Err(GainsError::UnknownProfile(_))
-        ));
+        let e = Gains::from_profile_name("nope").unwrap_err();
+        assert_eq!((e.path.as_str(), e.value.as_str()), ("profile", "\"nope\""));
+        assert!(e.allowed.contains("table2"), "{e}");
     }
 
     #[test]
@@ -506,7 +484,11 @@ mod tests {
         assert_eq!(st.secondary_gains().unwrap().epsilon[0], 0.0);
         let t1 = Gains::from_profile_name("table1").unwrap();
         assert!(t1.primary.is_none());
-        assert!(matches!(t1.primary_gains(), Err(GainsError::Missing(_))));
+        let e = t1.primary_gains().unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "profile.primary: section missing (required here)"
+        );
         assert_eq!(t1.redundancy.eta, 10.0);
     }
 
@@ -525,10 +507,12 @@ mod tests {
             "{e}"
         );
         let text = STABLE_TOML.replace("[filter]", "[filter]\nbogus = 1");
-        assert!(matches!(
-            Gains::from_toml_str(&text),
-            Err(GainsError::Parse(_))
-        ));
+        let e = Gains::from_toml_str(&text).unwrap_err();
+        assert_eq!(e.path, "gains");
+        assert!(
+            e.allowed.starts_with("invalid gains file: ") && e.allowed.contains("bogus"),
+            "{e}"
+        );
         let text = STABLE_TOML.replacen("epsilon = 0.0", "epsilon = -2.5", 1);
         let e = Gains::from_toml_str(&text).unwrap_err().to_string();
         assert!(

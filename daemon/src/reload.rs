@@ -57,12 +57,11 @@ impl Reloader {
 
     /// Loads and validates `path`; refuses changes a running site cannot take.
     pub fn load(&self, path: &Path) -> Result<SiteReload, String> {
-        let dep = DeploymentConfig::load(path).map_err(|e| e.to_string())?;
+        let dep = DeploymentConfig::load(path)?;
         let site = dep
             .site(&self.site)
             .ok_or_else(|| format!("site {:?}: no longer in the file (restart)", self.site))?;
-        let (ctl, gains) =
-            ControllerConfig::for_site(&dep, site, path.parent()).map_err(|e| e.to_string())?;
+        let (ctl, gains) = ControllerConfig::for_site(&dep, site, path.parent())?;
         let (i, c) = (&self.initial, &self.controller);
         fn topology(d: &DeploymentConfig) -> Vec<String> {
             let s = d

@@ -29,3 +29,26 @@ pub trait Driver {
     /// Disconnects (outside the cycle).
     fn close(&mut self);
 }
+
+/// A driver chosen at run time (the `tandem-shim` binary serves a plug-in or either simulated
+/// device through one type).
+impl<D: Driver + ?Sized> Driver for Box<D> {
+    fn descriptor(&self) -> DeviceDescriptor {
+        (**self).descriptor()
+    }
+    fn open(&mut self) -> Result<(), DriverError> {
+        (**self).open()
+    }
+    fn read(&mut self, now_ns: u64, dt_s: f64, state: &mut JointState) -> Result<(), DriverError> {
+        (**self).read(now_ns, dt_s, state)
+    }
+    fn write(&mut self, torque: &[f64; MAX_JOINTS]) -> Result<(), DriverError> {
+        (**self).write(torque)
+    }
+    fn safe(&mut self) -> Result<(), DriverError> {
+        (**self).safe()
+    }
+    fn close(&mut self) {
+        (**self).close()
+    }
+}

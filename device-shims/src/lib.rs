@@ -8,8 +8,10 @@
 
 pub mod driver;
 pub mod plugin;
+pub mod process;
 pub mod shim;
 pub mod sim;
+pub mod summary;
 
 pub use driver::{Driver, DriverError};
 pub use shim::{Shim, ShimConfig};

@@ -21,7 +21,7 @@ pub struct ShimConfig {
 }
 
 /// Counters the shim reports at exit.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct ShimCounters {
     pub commands_applied: u64,
     pub commands_rejected: u64,
@@ -98,7 +98,8 @@ impl CommandInput {
         let (in_safe, entered) = self.watchdog.update(now_ns);
         if entered {
             self.counters.safe_entries += 1;
-            m.watchdog_trips += 1;
+            // a trip is a timeout; the controller's own safe state (its stop) is none
+            m.watchdog_trips += u64::from(!self.watchdog.entered_on_request());
         }
         if self.watchdog.just_resumed() {
             for i in 0..self.limits.dof as usize {
@@ -176,17 +177,6 @@ impl<D: Driver> Shim<D> {
     /// True while the device is held in its safe state.
     pub fn in_safe_state(&self) -> bool {
         self.input.watchdog.in_safe()
-    }
-
-    /// The watchdog figures of the exit summary.
-    pub fn watchdog_json(&self) -> serde_json::Value {
-        let w = &self.input.watchdog;
-        serde_json::json!({
-            "trips": w.safe_entries, "resumes": w.resumes,
-            "detect_age_max_ns": w.detect_age_max_ns, "timeout_ns": w.timeout_ns,
-            "stale_rejected": w.stale_rejected,
-            "resume_torque_ratio_max": self.input.resume_torque_ratio_max,
-        })
     }
 }
 

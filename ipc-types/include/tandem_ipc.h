@@ -1,7 +1,7 @@
 #ifndef TANDEM_IPC_H
 #define TANDEM_IPC_H
 
-/* Generated from ipc-types/src by cbindgen (test `c_header_in_sync`); do not edit. Regenerate with TANDEM_BLESS=1 cargo test -p tandem-ipc --test c_header. */
+/* Generated from ipc-types/src by cbindgen (test `c_header_in_sync`); do not edit. Regenerate with TANDEM_BLESS=1 cargo test -p tandem-ipc --test all c_header. */
 
 #include <stdint.h>
 
@@ -34,6 +34,11 @@
  * Length of a joint name in a [`DeviceDescriptor`] (NUL-padded UTF-8).
  */
 #define tandem_JOINT_NAME_LEN 24
+
+/**
+ * Capacity of a [`PlantTruth`] vector.
+ */
+#define tandem_MAX_TRUTH_VALUES 64
 
 /**
  * The sender vouches for the content (its inputs were fresh and its state active).
@@ -369,6 +374,26 @@ struct tandem_GroundTruth {
    * Simulated time, s.
    */
   double sim_time_s;
+};
+
+/**
+ * Ground truth of a plant model other than the WMM, for tests and reports (never used by a
+ * controller): `count` values whose meaning is the model's named index layout (documented by the
+ * model, e.g. `tandem_model::<model>::truth`). Published on `plant/<p>/truth` by every plant
+ * whose model is not `wmm` (which publishes [`GroundTruth`]).
+ */
+struct tandem_PlantTruth {
+  struct tandem_Header header;
+  /**
+   * Number of meaningful entries of `values`.
+   */
+  uint32_t count;
+  uint32_t _reserved;
+  /**
+   * Simulated time, s.
+   */
+  double sim_time_s;
+  double values[tandem_MAX_TRUTH_VALUES];
 };
 
 /**

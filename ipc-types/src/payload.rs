@@ -1,4 +1,4 @@
-//! Shared-memory payloads. Layout is part of the contract: see `tests/layout.rs` and the generated
+//! Shared-memory payloads. Layout is part of the contract: see `tests/all/layout.rs` and the generated
 //! C header `include/tandem_ipc.h`.
 
 use iceoryx2::prelude::ZeroCopySend;
@@ -13,6 +13,8 @@ pub const MAX_CHANNELS: usize = 4;
 pub const NAME_LEN: usize = 32;
 /// Length of a joint name in a [`DeviceDescriptor`] (NUL-padded UTF-8).
 pub const JOINT_NAME_LEN: usize = 24;
+/// Capacity of a [`PlantTruth`] vector.
+pub const MAX_TRUTH_VALUES: usize = 64;
 
 /// Bits of [`Header::flags`].
 pub mod flags {
@@ -271,6 +273,23 @@ pub struct GroundTruth {
     pub sim_time_s: f64,
 }
 
+/// Ground truth of a plant model other than the WMM, for tests and reports (never used by a
+/// controller): `count` values whose meaning is the model's named index layout (documented by the
+/// model, e.g. `tandem_model::<model>::truth`). Published on `plant/<p>/truth` by every plant
+/// whose model is not `wmm` (which publishes [`GroundTruth`]).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("tandem.PlantTruth.v1")]
+pub struct PlantTruth {
+    pub header: Header,
+    /// Number of meaningful entries of `values`.
+    pub count: u32,
+    pub _reserved: u32,
+    /// Simulated time, s.
+    pub sim_time_s: f64,
+    pub values: [f64; MAX_TRUTH_VALUES],
+}
+
 /// Requests on the control service.
 pub mod control_command {
     /// Latch every site into safe state.
@@ -359,6 +378,7 @@ zeroed!(
     DeviceDescriptor,
     Status,
     GroundTruth,
+    PlantTruth,
     ControlRequest,
     RelaySet,
     RelaySetReply
@@ -385,6 +405,7 @@ has_header!(
     DeviceDescriptor,
     Status,
     GroundTruth,
+    PlantTruth,
     ControlRequest,
     RelaySet,
     RelaySetReply

@@ -31,6 +31,7 @@
 //! `config/urdf/gen3.urdf`) build the Gen3. [`model_report`] serves `tandem model`.
 
 pub mod chain;
+pub mod dual_arm;
 pub mod error;
 pub mod frame;
 pub mod gen3;
@@ -41,8 +42,10 @@ pub mod mecanum;
 pub mod pantograph;
 pub mod phantom;
 pub mod pinv;
+pub mod planar;
 pub mod regressor;
 pub mod report;
+pub mod telerehab;
 pub mod urdf;
 pub mod wmm;
 
@@ -50,6 +53,7 @@ pub use chain::{
     coulomb_sign, BaseMotion, Chain, ChainFrames, Friction, Inertial, Joint, JointKind,
     JointLimits, STANDARD_GRAVITY,
 };
+pub use dual_arm::{DualArm, Surface};
 pub use error::ModelError;
 pub use frame::Frame;
 pub use gen3::{gen3_chain, gen3_dh_flange, GEN3_DOF, GEN3_PARAMS};
@@ -61,6 +65,7 @@ pub use phantom::{Phantom, PhantomParams, PHANTOM_PARAMS};
 pub use pinv::{
     damped_pinv, inverse_weight, null_projector, pinv, singularity_damping, weighted_pinv,
 };
+pub use planar::{Planar3, PLANAR3_PARAMS};
 pub use regressor::ImpedanceRegressor;
 pub use report::{model_report, ModelReport, REPORT_ROBOTS};
 pub use wmm::{q_re0, Wmm, WmmTerms, WMM_NQ, WMM_NV, WMM_PARAMS};

@@ -3,8 +3,8 @@
 use iceoryx2::prelude::ZeroCopySend;
 use tandem_ipc::names::LinkEnd;
 use tandem_ipc::{
-    ControlRequest, DeviceDescriptor, GroundTruth, JointCommand, JointState, ServiceNames, Status,
-    TaskPacket,
+    ControlRequest, DeviceDescriptor, GroundTruth, JointCommand, JointState, PlantTruth,
+    ServiceNames, Status, TaskPacket,
 };
 use tandem_runtime::ports::ChannelKind;
 use tandem_runtime::DeploymentConfig;
@@ -19,6 +19,7 @@ pub enum Payload {
     Command(JointCommand),
     Descriptor(DeviceDescriptor),
     Truth(GroundTruth),
+    TruthVector(PlantTruth),
     Task(TaskPacket),
     Status(Status),
     Control(ControlRequest),
@@ -32,6 +33,7 @@ impl Payload {
             Payload::Command(p) => &p.header,
             Payload::Descriptor(p) => &p.header,
             Payload::Truth(p) => &p.header,
+            Payload::TruthVector(p) => &p.header,
             Payload::Task(p) => &p.header,
             Payload::Status(p) => &p.header,
             Payload::Control(p) => &p.header,
@@ -56,6 +58,8 @@ pub enum PayloadKind {
     Command,
     Descriptor,
     Truth,
+    /// A non-WMM plant's truth vector.
+    TruthVector,
     Task,
     Status,
     Control,
@@ -72,6 +76,7 @@ impl PayloadKind {
                 PayloadKind::Command => JointCommand::type_name(),
                 PayloadKind::Descriptor => DeviceDescriptor::type_name(),
                 PayloadKind::Truth => GroundTruth::type_name(),
+                PayloadKind::TruthVector => PlantTruth::type_name(),
                 PayloadKind::Task => TaskPacket::type_name(),
                 PayloadKind::Status => Status::type_name(),
                 PayloadKind::Control => ControlRequest::type_name(),
@@ -95,11 +100,13 @@ pub struct ChannelSpec {
 /// Every publish-subscribe channel of a deployment: device states, commands and descriptors,
 /// every plant's and its ground truth, both ends of every link (before and after the relay),
 /// status and control.
-pub fn deployment_channels(dep: &DeploymentConfig) -> Result<Vec<ChannelSpec>, String> {
-    let dn = tandem_ipc::DeploymentName::new(&dep.name).map_err(|e| e.to_string())?;
+pub fn deployment_channels(
+    dep: &DeploymentConfig,
+) -> Result<Vec<ChannelSpec>, tandem_runtime::Error> {
+    let dn = tandem_ipc::DeploymentName::new(&dep.name)?;
     let n = ServiceNames::new(dn);
     let e = |r: Result<iceoryx2::prelude::ServiceName, tandem_ipc::NameError>| {
-        r.map(|s| s.as_str().to_owned()).map_err(|e| e.to_string())
+        r.map(|s| s.as_str().to_owned())
     };
     let cycle = Some(dep.rate_hz);
     let ch = |topic, payload, qos, rate_hz| ChannelSpec {
@@ -150,10 +157,23 @@ pub fn deployment_channels(dep: &DeploymentConfig) -> Result<Vec<ChannelSpec>, S
         ));
         v.push(ch(
             e(n.plant_truth(&p.name))?,
-            PayloadKind::Truth,
+            if p.publishes_wmm_truth() {
+                PayloadKind::Truth
+            } else {
+                PayloadKind::TruthVector
+            },
             ChannelKind::Stream,
             cycle,
         ));
+        // seed 003's controller telemetry (estimates) on `plant/<p>-law/truth`
+        if p.model == "dual-arm" {
+            v.push(ch(
+                e(n.plant_truth(&format!("{}-law", p.name)))?,
+                PayloadKind::TruthVector,
+                ChannelKind::Stream,
+                cycle,
+            ));
+        }
     }
     for l in &dep.links {
         for end in [LinkEnd::Tx, LinkEnd::Rx] {

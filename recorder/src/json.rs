@@ -142,6 +142,10 @@ pub fn encode(p: &Payload, out: &mut String) {
             o.int("in_contact", u64::from(t.in_contact));
             o.num("sim_time_s", t.sim_time_s);
         }
+        Payload::TruthVector(t) => {
+            o.num("sim_time_s", t.sim_time_s);
+            o.arr("values", &t.values[..upto(t.count, t.values.len())]);
+        }
         Payload::Task(p) => signals(&mut o, p.channel_count, &p.channels),
         Payload::Status(s) => {
             o.text("process", &read_name(&s.process));
@@ -213,6 +217,10 @@ pub fn schema(kind: PayloadKind) -> Value {
             p.insert("door_angle".into(), json!({"type": ["number", "null"]}));
             p.insert("sim_time_s".into(), json!({"type": ["number", "null"]}));
             p.extend(ints(&["collisions", "in_collision", "in_contact"]));
+        }
+        PayloadKind::TruthVector => {
+            arrays(&mut p, &["values"]);
+            p.insert("sim_time_s".into(), json!({"type": ["number", "null"]}));
         }
         PayloadKind::Task => {
             let mut sig = ints(&["dim"]);
@@ -291,6 +299,7 @@ mod tests {
             PayloadKind::Command,
             PayloadKind::Descriptor,
             PayloadKind::Truth,
+            PayloadKind::TruthVector,
             PayloadKind::Task,
             PayloadKind::Status,
             PayloadKind::Control,

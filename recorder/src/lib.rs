@@ -9,7 +9,9 @@
 
 pub mod channels;
 pub mod json;
+pub mod process;
 pub mod read;
+pub mod summary;
 pub mod tap;
 pub mod writer;
 

@@ -52,12 +52,12 @@ pub fn scan(
     bytes: &[u8],
     wanted: impl Fn(&str) -> bool,
     mut f: impl FnMut(&str, Message),
-) -> Result<Contents, String> {
+) -> Result<Contents, tandem_runtime::Error> {
     let mut c = Contents {
         first_ns: u64::MAX,
         ..Default::default()
     };
-    let stream = mcap::read::ChunkFlattener::new(bytes).map_err(|e| e.to_string())?;
+    let stream = mcap::read::ChunkFlattener::new(bytes).map_err(tandem_runtime::Error::new)?;
     let mut channels: BTreeMap<u16, (String, bool)> = BTreeMap::new();
     let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
     let mut any = false;
@@ -69,7 +69,7 @@ pub fn scan(
                 c.truncated = Some(e.to_string());
                 break;
             }
-            Err(e) => return Err(e.to_string()),
+            Err(e) => return Err(tandem_runtime::Error::new(e)),
         };
         match rec {
             mcap::records::Record::Schema { header, .. } => {

@@ -6,7 +6,8 @@
 use crate::channels::{ChannelSpec, Entry, Payload, PayloadKind};
 use crossbeam::queue::ArrayQueue;
 use tandem_ipc::{
-    ControlRequest, DeviceDescriptor, GroundTruth, JointCommand, JointState, Status, TaskPacket,
+    ControlRequest, DeviceDescriptor, GroundTruth, JointCommand, JointState, PlantTruth, Status,
+    TaskPacket,
 };
 use tandem_runtime::ports::{drain, Ports, Sub};
 
@@ -100,21 +101,23 @@ fn typed<T: core::fmt::Debug + Copy + iceoryx2::prelude::ZeroCopySend + 'static>
     channel: u16,
     spec: &ChannelSpec,
     wrap: fn(T) -> Payload,
-) -> Result<Box<dyn Tap>, String> {
+) -> Result<Box<dyn Tap>, tandem_runtime::Error> {
     let name = iceoryx2::prelude::ServiceName::new(&spec.topic).map_err(|e| format!("{e:?}"))?;
-    let sub = ports
-        .recorder_subscriber::<T>(&name, spec.qos)
-        .map_err(|e| e.to_string())?;
+    let sub = ports.recorder_subscriber::<T>(&name, spec.qos)?;
     Ok(Box::new(Typed { channel, sub, wrap }))
 }
 
 /// Opens a recording subscriber for every spec (index = channel id).
-pub fn open_all(ports: &Ports, specs: &[ChannelSpec]) -> Result<Vec<Box<dyn Tap>>, String> {
+pub fn open_all(
+    ports: &Ports,
+    specs: &[ChannelSpec],
+) -> Result<Vec<Box<dyn Tap>>, tandem_runtime::Error> {
     specs
         .iter()
         .enumerate()
         .map(|(i, s)| {
-            let i = u16::try_from(i).map_err(|_| "too many channels".to_string())?;
+            let i =
+                u16::try_from(i).map_err(|_| tandem_runtime::Error::msg("too many channels"))?;
             match s.payload {
                 PayloadKind::State => typed::<JointState>(ports, i, s, Payload::State),
                 PayloadKind::Command => typed::<JointCommand>(ports, i, s, Payload::Command),
@@ -122,6 +125,7 @@ pub fn open_all(ports: &Ports, specs: &[ChannelSpec]) -> Result<Vec<Box<dyn Tap>
                     typed::<DeviceDescriptor>(ports, i, s, Payload::Descriptor)
                 }
                 PayloadKind::Truth => typed::<GroundTruth>(ports, i, s, Payload::Truth),
+                PayloadKind::TruthVector => typed::<PlantTruth>(ports, i, s, Payload::TruthVector),
                 PayloadKind::Task => typed::<TaskPacket>(ports, i, s, Payload::Task),
                 PayloadKind::Status => typed::<Status>(ports, i, s, Payload::Status),
                 PayloadKind::Control => typed::<ControlRequest>(ports, i, s, Payload::Control),

@@ -129,6 +129,11 @@ impl core::fmt::Display for SinkError {
     }
 }
 impl std::error::Error for SinkError {}
+impl From<SinkError> for tandem_runtime::Error {
+    fn from(e: SinkError) -> Self {
+        Self::new(e)
+    }
+}
 
 /// The path of file `index` of a recording at `path`: `path` itself for 0, else
 /// `<stem>-<index:03>.<ext>` beside it.

@@ -13,4 +13,6 @@ pub use impair::{
     LinkImpairments, LinkStats, LossConfig, ProbabilityConfig, ProfileConfig, PushOutcome,
     QueueFull, RelayConfig, RelayConfigError, Trace, TraceError, TraceErrorKind,
 };
+pub mod process;
 pub mod run;
+pub mod summary;

@@ -63,21 +63,17 @@ where
         cfg: &RelayConfig,
         index: usize,
         rate_hz: f64,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, tandem_runtime::Error> {
         let name = cfg.links[index].name.clone();
         let n = &ports.names;
-        let tx = n.link(&name, LinkEnd::Tx).map_err(|e| e.to_string())?;
-        let rx = n.link(&name, LinkEnd::Rx).map_err(|e| e.to_string())?;
-        let link = cfg.build_link(index, rate_hz).map_err(|e| e.to_string())?;
+        let tx = n.link(&name, LinkEnd::Tx)?;
+        let rx = n.link(&name, LinkEnd::Rx)?;
+        let link = cfg.build_link(index, rate_hz)?;
         Ok(Self {
             name,
             link,
-            rx_from_site: ports
-                .subscriber::<T>(&tx, ChannelKind::Stream)
-                .map_err(|e| e.to_string())?,
-            tx_to_site: ports
-                .publisher::<T>(&rx, ChannelKind::Stream)
-                .map_err(|e| e.to_string())?,
+            rx_from_site: ports.subscriber::<T>(&tx, ChannelKind::Stream)?,
+            tx_to_site: ports.publisher::<T>(&rx, ChannelKind::Stream)?,
             measured: DelayHistogram::new(),
             lateness: DelayHistogram::new(),
             publish_failures: 0,

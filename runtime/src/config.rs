@@ -8,41 +8,9 @@
 use serde::Deserialize;
 use std::path::Path;
 
-/// A configuration error: where, what was found, what is allowed.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ConfigError {
-    /// Dotted path of the field, e.g. `device[1].model`.
-    pub field: String,
-    /// What was found (may be empty when the file could not be parsed at all).
-    pub value: String,
-    /// What is allowed.
-    pub allowed: String,
-}
-
-impl ConfigError {
-    pub fn new(
-        field: impl Into<String>,
-        value: impl Into<String>,
-        allowed: impl Into<String>,
-    ) -> Self {
-        Self {
-            field: field.into(),
-            value: value.into(),
-            allowed: allowed.into(),
-        }
-    }
-}
-
-impl core::fmt::Display for ConfigError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        if self.value.is_empty() {
-            write!(f, "{}: {}", self.field, self.allowed)
-        } else {
-            write!(f, "{} = {}: {}", self.field, self.value, self.allowed)
-        }
-    }
-}
-impl std::error::Error for ConfigError {}
+/// A refused field of the deployment file, or of a section its owner validates (the name the
+/// config code uses for [`crate::error::FieldError`]; the same type).
+pub type ConfigError = crate::error::FieldError;
 
 /// Real-time set-up policy.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default, serde::Serialize)]
@@ -473,15 +441,15 @@ task = "secondary"
         let e =
             DeploymentConfig::from_toml(&OK.replace("model = \"quanser\"", "model = \"falcon\""))
                 .unwrap_err();
-        assert_eq!(e.field, "device[1].model");
+        assert_eq!(e.path, "device[1].model");
         assert!(
             e.value.contains("falcon") && e.allowed.contains("phantom"),
             "{e}"
         );
         let e = DeploymentConfig::from_toml(&format!("rate_hz = -3.0\n{OK}")).unwrap_err();
-        assert_eq!(e.field, "rate_hz");
+        assert_eq!(e.path, "rate_hz");
         let e = DeploymentConfig::from_toml(&format!("clock = \"sim\"\n{OK}")).unwrap_err();
-        assert_eq!(e.field, "clock");
+        assert_eq!(e.path, "clock");
         assert!(
             e.value.contains("sim") && e.allowed.contains("wall") && e.allowed.contains("stepped"),
             "{e}"
@@ -496,11 +464,11 @@ task = "secondary"
         assert!(e.allowed.contains("bogus"), "{e}");
         let e = DeploymentConfig::from_toml(&OK.replace("name = \"t\"", "name = \"Bad Name\""))
             .unwrap_err();
-        assert_eq!(e.field, "name");
+        assert_eq!(e.path, "name");
         let e =
             DeploymentConfig::from_toml(&OK.replace("task = \"secondary\"", "task = \"primary\""))
                 .unwrap_err();
-        assert_eq!(e.field, "device[1].task");
+        assert_eq!(e.path, "device[1].task");
     }
 
     proptest::proptest! {

@@ -5,7 +5,7 @@
 //! recording on when the loop starts ([`start`]), so what a process announces while it opens (with
 //! wall-clock stamps) stays out. FNV-1a over the payload's 64-bit words, in the cycle, without
 //! allocation. tandem's payloads are `#[repr(C)]` without implicit padding (explicit `_reserved`
-//! fields, pinned by `ipc-types/tests/layout.rs`), so their bytes are fully defined.
+//! fields, pinned by `ipc-types/tests/all/layout.rs`), so their bytes are fully defined.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 

@@ -185,18 +185,11 @@ const fn qos(kind: ChannelKind) -> (usize, usize, usize) {
 /// owner-only. iceoryx2 0.10 creates it read-write for everyone; every other resource it creates
 /// is owner-only already. tandem's processes of one deployment run as one user, so nothing of
 /// theirs needs the wider access; another user can then neither read nor write any of the
-/// deployment's shared memory (see `tests/tests/security.rs`).
+/// deployment's shared memory (see `tests/tests/all/security.rs`).
 fn restrict_global_segment(prefix: &str) {
     use std::os::unix::fs::PermissionsExt;
-    let Ok(rd) = std::fs::read_dir("/dev/shm") else {
-        return;
-    };
-    for e in rd.flatten() {
-        let n = e.file_name();
-        let n = n.to_string_lossy();
-        if n.starts_with(prefix) && n.ends_with(".global_mgmt") {
-            let _ = std::fs::set_permissions(e.path(), std::fs::Permissions::from_mode(0o600));
-        }
+    for p in crate::cleanup::global_segments(prefix) {
+        let _ = std::fs::set_permissions(p, std::fs::Permissions::from_mode(0o600));
     }
 }
 

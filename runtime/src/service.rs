@@ -18,7 +18,7 @@ use crate::cycle::{Cycle, CycleTask, LoopControl};
 use crate::metrics::LoopMetrics;
 use crate::notify::Notifier;
 use crate::signals::Signals;
-use crate::summary::ProcessSummary;
+use crate::summary::{NotifySummary, ProcessSummary, ServiceSummary, StopSummary};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering::Relaxed};
 use std::sync::mpsc::{sync_channel, Receiver, RecvTimeoutError, SyncSender};
@@ -154,8 +154,8 @@ impl<R: Send + 'static> Service<R> {
         }
     }
 
-    /// Sends STOPPING=1 (if not yet), stops the thread and adds `extra["service"]` to `summary`.
-    pub fn finish<T>(mut self, run: Supervised<'_, T, R>, summary: &mut ProcessSummary) {
+    /// Sends STOPPING=1 (if not yet), stops the thread and sets `summary.extra.service`.
+    pub fn finish<T, E>(mut self, run: Supervised<'_, T, R>, summary: &mut ProcessSummary<E>) {
         self.quit.store(true, Relaxed);
         let sent = self
             .thread
@@ -163,20 +163,23 @@ impl<R: Send + 'static> Service<R> {
             .and_then(|t| t.join().ok())
             .unwrap_or_default();
         let h = &self.health;
-        summary.extra.insert(
-            "service".into(),
-            serde_json::json!({
-                "ready": h.ready.load(Relaxed),
-                "reloads": h.reloads.load(Relaxed),
-                "reload_refusals": h.refusals.load(Relaxed),
-                "stop": { "cycles": run.stop_cycles, "safe_cycles": run.safe_stop_cycles },
-                "notify": {
-                    "enabled": self.enabled, "ready_sent": sent.ready, "watchdogs": sent.watchdogs,
-                    "statuses": sent.statuses, "stopping_sent": sent.stopping,
-                    "unhealthy_checks": sent.unhealthy_checks,
-                },
-            }),
-        );
+        summary.extra.service = Some(ServiceSummary {
+            ready: h.ready.load(Relaxed),
+            reloads: h.reloads.load(Relaxed),
+            reload_refusals: h.refusals.load(Relaxed),
+            stop: StopSummary {
+                cycles: run.stop_cycles,
+                safe_cycles: run.safe_stop_cycles,
+            },
+            notify: NotifySummary {
+                enabled: self.enabled,
+                ready_sent: sent.ready,
+                watchdogs: sent.watchdogs,
+                statuses: sent.statuses,
+                stopping_sent: sent.stopping,
+                unhealthy_checks: sent.unhealthy_checks,
+            },
+        });
     }
 }
 

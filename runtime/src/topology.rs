@@ -75,6 +75,14 @@ pub struct PlantConfig {
     pub params: toml::Table,
 }
 
+impl PlantConfig {
+    /// Whether the plant publishes the WMM's `GroundTruth` on `plant/<p>/truth` (model `wmm`);
+    /// every other model publishes a `PlantTruth` vector there, laid out by its model.
+    pub fn publishes_wmm_truth(&self) -> bool {
+        self.model == "wmm"
+    }
+}
+
 /// One `[[link]]`: a relay hop from one site to another.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LinkConfig {
@@ -545,21 +553,21 @@ delay_ms = 20.0
             ("name = \"b\"\nrole", "name = \"a\"\nrole", "site[1].name"),
         ] {
             let e = DeploymentConfig::from_toml(&V2.replacen(from, to, 1)).unwrap_err();
-            assert_eq!(e.field, field, "{e}");
+            assert_eq!(e.path, field, "{e}");
         }
         // the earlier layout inside a file with sites: a migration error naming the field
         let e = DeploymentConfig::from_toml(&format!("{V2}\n[relay.t1]\ndelay_ms = 1.0\n"))
             .unwrap_err();
-        assert_eq!(e.field, "relay.t1", "{e}");
+        assert_eq!(e.path, "relay.t1", "{e}");
         assert!(e.allowed.contains("[[link]]"), "{e}");
         let e = DeploymentConfig::from_toml(&V2.replace(
             "[[plant]]\nname = \"wmm\"\nmodel = \"wmm\"\nsite = \"b\"\n",
             "[plant]\n",
         ))
         .unwrap_err();
-        assert_eq!(e.field, "plant", "{e}");
+        assert_eq!(e.path, "plant", "{e}");
         let e =
             DeploymentConfig::from_toml(&LEGACY.replace("task", "site = \"x\"\ntask")).unwrap_err();
-        assert_eq!(e.field, "device[0].site", "{e}");
+        assert_eq!(e.path, "device[0].site", "{e}");
     }
 }

@@ -9,9 +9,100 @@
 //! stalled controller computed before it stalled is refused) and not in the future beyond
 //! [`STAMP_FUTURE_TOLERANCE_NS`]. On entering the safe state the sequence history is forgotten,
 //! so a restarted controller is taken again whatever its sequence numbers.
+//!
+//! [`Liveness`] tells the three ways an endpoint is not live apart, for this watchdog and the
+//! sites' input watchdogs alike: waiting at start for its first valid input (a start-up wait,
+//! normal), going silent or stale after it was live (a fault), and the sender asking for the
+//! safe state (a requested safe state: its own inputs went stale, an e-stop, its stop).
 
+use serde::{Deserialize, Serialize};
 use tandem_ipc::validate::SequenceGuard;
 use tandem_ipc::{flags, Header};
+
+/// How one endpoint's liveness went: the figures of [`Liveness`] in the exit summary.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct LivenessCounts {
+    /// 1 if the endpoint was not live at the watchdog's first check (it waited at start for its
+    /// first valid input): a start-up wait, never a fault.
+    pub startup_waits: u64,
+    /// How long that wait lasted, ns (`None`: it never became live).
+    pub startup_wait_ns: Option<u64>,
+    /// Losses of liveness after the endpoint was live that its sender did not ask for: silence,
+    /// stale or invalid input (watchdog trips proper).
+    pub faults: u64,
+    /// Losses the sender asked for (a `SAFE_STATE` command: its own inputs went stale, an e-stop,
+    /// its stop).
+    pub safe_requests: u64,
+    /// Returns to live after a fault.
+    pub recoveries: u64,
+}
+
+impl std::ops::AddAssign for LivenessCounts {
+    /// Sums the counts of several endpoints (the longest start-up wait is kept).
+    fn add_assign(&mut self, o: Self) {
+        self.startup_waits += o.startup_waits;
+        self.startup_wait_ns = self.startup_wait_ns.max(o.startup_wait_ns);
+        self.faults += o.faults;
+        self.safe_requests += o.safe_requests;
+        self.recoveries += o.recoveries;
+    }
+}
+
+/// What one [`Liveness::update`] saw.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Edge {
+    None,
+    /// The endpoint became live.
+    Up,
+    /// It stopped being live: a fault (`requested` false) or the sender's request.
+    Down {
+        requested: bool,
+    },
+}
+
+/// Classifies an endpoint's liveness over a run into start-up waits, faults, requested safe
+/// states and recoveries ([`LivenessCounts`]). No allocation: call it every cycle.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Liveness {
+    started_ns: Option<u64>,
+    live: bool,
+    last_down_fault: bool,
+    pub counts: LivenessCounts,
+}
+
+impl Liveness {
+    /// Call once per cycle with whether the endpoint is live now; `requested` says a loss of
+    /// liveness in this call was asked for by the sender.
+    pub fn update(&mut self, now_ns: u64, live: bool, requested: bool) -> Edge {
+        let c = &mut self.counts;
+        let started = *self.started_ns.get_or_insert_with(|| {
+            c.startup_waits = u64::from(!live);
+            now_ns
+        });
+        let edge = match (self.live, live) {
+            (false, true) => {
+                if c.startup_waits > 0 && c.startup_wait_ns.is_none() {
+                    c.startup_wait_ns = Some(now_ns.saturating_sub(started));
+                } else if self.last_down_fault {
+                    c.recoveries += 1;
+                }
+                Edge::Up
+            }
+            (true, false) => {
+                if requested {
+                    c.safe_requests += 1;
+                } else {
+                    c.faults += 1;
+                }
+                self.last_down_fault = !requested;
+                Edge::Down { requested }
+            }
+            _ => Edge::None,
+        };
+        self.live = live;
+        edge
+    }
+}
 
 /// Consecutive good commands needed to leave the safe state.
 pub const RESUME_AFTER: u32 = 3;
@@ -42,6 +133,10 @@ pub struct CommandWatchdog {
     pub safe_entries: u64,
     /// Exits from the safe state (the first activation included).
     pub resumes: u64,
+    /// Start-up wait, faults (timeouts) and requested safe states of the command stream.
+    pub liveness: Liveness,
+    /// The last command judged asked for the safe state.
+    safe_requested: bool,
     /// Largest age of the last good command when the watchdog tripped, ns (detection latency).
     pub detect_age_max_ns: u64,
     /// Commands refused because their stamp was older than the timeout at arrival.
@@ -59,6 +154,8 @@ impl CommandWatchdog {
             timeout_ns,
             safe_entries: 0,
             resumes: 0,
+            liveness: Liveness::default(),
+            safe_requested: false,
             detect_age_max_ns: 0,
             stale_rejected: 0,
             resumed: false,
@@ -84,15 +181,18 @@ impl CommandWatchdog {
         if h.flags & flags::SAFE_STATE != 0 {
             self.streak = 0;
             self.last_good_ns = None;
+            self.safe_requested = true;
             return Admit::SafeRequested;
         }
+        self.safe_requested = false;
         self.streak = self.streak.saturating_add(1);
         self.last_good_ns = Some(now_ns);
         Admit::Apply
     }
 
     /// Call once per cycle after the commands are in; returns true while in safe state.
-    /// `entered` is set when this call entered the safe state.
+    /// `entered` is set when this call entered the safe state; it is a fault (a watchdog trip)
+    /// unless the controller asked for the safe state ([`Self::entered_on_request`]).
     pub fn update(&mut self, now_ns: u64) -> (bool, bool) {
         let fresh = self
             .last_good_ns
@@ -115,7 +215,28 @@ impl CommandWatchdog {
             self.guard.reset();
             entered = true;
         }
+        self.liveness
+            .update(now_ns, !self.in_safe, self.safe_requested);
         (self.in_safe, entered)
+    }
+
+    /// True if the safe state the last [`update`](Self::update) entered was the controller's
+    /// request (a `SAFE_STATE` command), not a timeout.
+    pub fn entered_on_request(&self) -> bool {
+        self.safe_requested
+    }
+
+    /// The summary figures of this watchdog; `resume_torque_ratio_max` is the actuator's.
+    pub fn summary(&self, resume_torque_ratio_max: f64) -> CommandWatchdogSummary {
+        CommandWatchdogSummary {
+            resume_torque_ratio_max,
+            liveness: self.liveness.counts,
+            trips: self.safe_entries,
+            resumes: self.resumes,
+            detect_age_max_ns: self.detect_age_max_ns,
+            timeout_ns: self.timeout_ns,
+            stale_rejected: self.stale_rejected,
+        }
     }
 
     /// True if the last [`update`](Self::update) left the safe state.
@@ -126,6 +247,23 @@ impl CommandWatchdog {
     pub fn in_safe(&self) -> bool {
         self.in_safe
     }
+}
+
+/// A command watchdog in the exit summary (shim, plant).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct CommandWatchdogSummary {
+    #[serde(flatten)]
+    pub liveness: LivenessCounts,
+    /// Entries into the safe state: faults and requested safe states.
+    pub trips: u64,
+    /// Exits from the safe state, the first activation included.
+    pub resumes: u64,
+    pub detect_age_max_ns: u64,
+    pub timeout_ns: u64,
+    pub stale_rejected: u64,
+    /// Largest |torque| / limit of the first command applied after a safe state (bumpless
+    /// resume: small).
+    pub resume_torque_ratio_max: f64,
 }
 
 #[cfg(test)]
@@ -194,5 +332,70 @@ mod tests {
         }
         assert!(!w.update(26 * MS).0);
         assert_eq!((w.resumes, w.safe_entries), (2, 1));
+    }
+
+    #[test]
+    fn liveness_tells_start_up_waits_faults_and_requests_apart() {
+        let mut l = Liveness::default();
+        assert_eq!(l.update(0, false, false), Edge::None);
+        assert_eq!(l.update(4 * MS, true, false), Edge::Up);
+        let c = l.counts;
+        assert_eq!(
+            (c.startup_waits, c.startup_wait_ns, c.faults),
+            (1, Some(4 * MS), 0)
+        );
+        // silence: a fault, then its recovery
+        assert_eq!(
+            l.update(5 * MS, false, false),
+            Edge::Down { requested: false }
+        );
+        assert_eq!(l.update(6 * MS, true, false), Edge::Up);
+        // the sender's own safe state: no fault, and its end is no recovery
+        assert_eq!(
+            l.update(7 * MS, false, true),
+            Edge::Down { requested: true }
+        );
+        assert_eq!(l.update(8 * MS, true, false), Edge::Up);
+        let c = l.counts;
+        assert_eq!((c.faults, c.safe_requests, c.recoveries), (1, 1, 1));
+        // live from the first check: no start-up wait
+        let mut l = Liveness::default();
+        l.update(0, true, false);
+        assert_eq!(
+            (l.counts.startup_waits, l.counts.startup_wait_ns),
+            (0, None)
+        );
+    }
+
+    #[test]
+    fn a_requested_safe_state_is_no_fault_and_a_timeout_is_one() {
+        let mut w = CommandWatchdog::new(5 * MS);
+        w.update(0);
+        for k in 1..=3 {
+            w.admit(&cmd(k, k * MS), true, k * MS);
+        }
+        assert!(!w.update(3 * MS).0);
+        // the controller stops: SAFE_STATE commands
+        let mut h = cmd(4, 4 * MS);
+        h.flags |= flags::SAFE_STATE;
+        w.admit(&h, true, 4 * MS);
+        assert_eq!(w.update(4 * MS), (true, true));
+        assert!(w.entered_on_request());
+        for k in 5..=7 {
+            w.admit(&cmd(k, k * MS), true, k * MS);
+        }
+        assert!(!w.update(7 * MS).0);
+        // silence: a fault, recovered by the next three commands
+        assert_eq!(w.update(13 * MS), (true, true));
+        assert!(!w.entered_on_request());
+        for k in 14..=16 {
+            w.admit(&cmd(k, k * MS), true, k * MS);
+        }
+        assert!(!w.update(16 * MS).0);
+        let s = w.summary(0.0);
+        let l = s.liveness;
+        assert_eq!((l.startup_waits, l.startup_wait_ns), (1, Some(3 * MS)));
+        assert_eq!((l.faults, l.safe_requests, l.recoveries), (1, 1, 1));
+        assert_eq!((s.trips, s.resumes), (2, 3));
     }
 }

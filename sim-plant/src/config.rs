@@ -238,14 +238,27 @@ fn finite_in(field: &str, v: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
     }
 }
 
+/// Checks the parameters of one `[[plant]]` (the `index`-th) of any model `tandem-plant`
+/// simulates, naming the field.
+pub fn check_plant(p: &tandem_runtime::PlantConfig, index: usize) -> Result<(), ConfigError> {
+    match p.model.as_str() {
+        "dual-arm" => {
+            crate::dual_arm::DualArmConfig::from_table(&p.params, &format!("plant[{index}]"))
+                .map(|_| ())
+        }
+        crate::ve::MODEL => crate::ve::VeConfig::from_table(&p.params, &p.name).map(|_| ()),
+        _ => PlantConfig::for_plant(p).map(|_| ()),
+    }
+}
+
 /// Plant models `tandem-plant` simulates.
-pub const MODELS: [&str; 1] = ["wmm"];
+pub const MODELS: [&str; 3] = ["wmm", "dual-arm", crate::ve::MODEL];
 
 impl PlantConfig {
     /// The configuration of one `[[plant]]` of a deployment: its model must be one this crate
     /// simulates, its parameters are checked by [`PlantConfig::from_table`].
     pub fn for_plant(p: &tandem_runtime::PlantConfig) -> Result<Self, ConfigError> {
-        if !MODELS.contains(&p.model.as_str()) {
+        if p.model != "wmm" {
             return Err(ConfigError::new(
                 format!("plant {:?} model", p.name),
                 format!("{:?}", p.model),

@@ -18,10 +18,15 @@ use tandem_ipc::{
     Header, JointCommand, JointState, Limits, Validate,
 };
 use tandem_model::gen3::{GEN3_EFFORT_LIMITS, GEN3_POSITION_LIMITS, GEN3_VELOCITY_LIMITS};
+use tandem_runtime::lockstep::Phase;
 use tandem_runtime::ports::{drain, publish, ChannelKind, PortError, Ports, Pub, Sub};
+use tandem_runtime::process::{Process, Setup};
+use tandem_runtime::rt::RtReport;
+use tandem_runtime::service::{Hooks, Loader};
 use tandem_runtime::status::StatusReporter;
 use tandem_runtime::watchdog::{Admit, CommandWatchdog};
-use tandem_runtime::{Cycle, CycleTask, LoopControl, LoopMetrics};
+use tandem_runtime::ProcessSummary;
+use tandem_runtime::{Cycle, CycleTask, DeploymentConfig, Error, LoopControl, LoopMetrics};
 /// WMM input count.
 pub const PLANT_DOF: u32 = 11;
 
@@ -121,7 +126,8 @@ impl CommandGate {
         let (in_safe, entered) = self.watchdog.update(now_ns);
         if entered {
             self.counters.safe_entries += 1;
-            m.watchdog_trips += 1;
+            // a trip is a timeout; the controller's own safe state (its stop) is none
+            m.watchdog_trips += u64::from(!self.watchdog.entered_on_request());
         }
         if self.watchdog.just_resumed() {
             let mut r = 0.0f64;
@@ -406,37 +412,114 @@ impl CycleTask for PlantProcess {
     }
 }
 
-/// The `extra["plant"]` object of the exit summary.
-pub fn summary_json(p: &PlantProcess) -> serde_json::Value {
-    let pl = &p.plant;
-    let c = &p.gate.counters;
-    serde_json::json!({
-        "door_angle_rad": pl.door.angle,
-        "door_angle_max_rad": pl.max_door_angle,
-        "door_latched": pl.door.latched,
-        "collisions": pl.obstacle.collisions,
-        "cycles_in_collision": pl.obstacle.cycles_in_collision,
-        "max_penetration_m": pl.obstacle.max_depth_m,
-        "grasps": pl.grasp.grasps,
-        "grasp_releases": pl.grasp.releases,
-        "commands_applied": c.commands_applied,
-        "commands_rejected": c.commands_rejected,
-        "commands_clamped": c.commands_clamped,
-        "safe_entries": c.safe_entries,
-        "cycles_in_safe": c.cycles_in_safe,
-        "publish_failures": c.publish_failures,
-        "watchdog": {
-            "trips": p.gate.watchdog.safe_entries, "resumes": p.gate.watchdog.resumes,
-            "detect_age_max_ns": p.gate.watchdog.detect_age_max_ns,
-            "timeout_ns": p.gate.watchdog.timeout_ns,
-            "stale_rejected": p.gate.watchdog.stale_rejected,
-            "resume_torque_ratio_max": p.gate.resume_ratio_max,
-        },
-        "max_f_ee_n": pl.max_force_n,
-        "limit_hits": pl.limit_hits,
-        "model_errors": pl.model_errors,
-        "final_x_ee_m": [pl.x_ee.x, pl.x_ee.y, pl.x_ee.z],
-        "final_mp_pose": pl.base_pose(),
-        "sim_time_s": pl.time_s,
-    })
+/// `tandem-plant`'s command line.
+#[derive(clap::Parser)]
+#[command(
+    name = "tandem-plant",
+    about = "Simulated WMM (mecanum platform + Gen3) with door, obstacle and F/T sensor"
+)]
+pub struct Args {
+    /// Deployment file.
+    #[arg(long)]
+    pub config: std::path::PathBuf,
+    /// The `[[plant]]` to run (default: the file's only plant).
+    #[arg(long)]
+    pub plant: Option<String>,
+    /// Stop after this many seconds (default: run until SIGTERM/SIGINT).
+    #[arg(long)]
+    pub duration: Option<f64>,
+}
+
+/// `tandem-plant`'s whole run: the plant's model picks the process (`wmm`: [`PlantMain`];
+/// `dual-arm`: [`crate::dual_arm_process::DualArmMain`]; `virtual-env`: [`crate::ve::VeMain`]).
+pub fn run(args: Args) -> Result<(), Error> {
+    let dep = DeploymentConfig::load(&args.config)?;
+    let (_, plant) = dep.plant_for_process(args.plant.as_deref())?;
+    match plant.model.as_str() {
+        "dual-arm" => {
+            tandem_runtime::process::run(crate::dual_arm_process::DualArmMain::load(args)?)
+        }
+        crate::ve::MODEL => tandem_runtime::process::run(crate::ve::VeMain::load(args)?),
+        _ => tandem_runtime::process::run(PlantMain::load(args)?),
+    }
+}
+
+/// `tandem-plant`'s hooks of the process skeleton ([`tandem_runtime::process`]): one
+/// `[[plant]]` of the deployment, simulated in the I/O phase.
+pub struct PlantMain {
+    setup: Setup,
+    plant: String,
+    index: usize,
+    cfg: crate::PlantConfig,
+}
+
+impl Process for PlantMain {
+    type Args = Args;
+    type Task = PlantProcess;
+    type Reload = crate::reload::PlantReload;
+    const BINARY: &'static str = "tandem-plant";
+
+    fn load(args: Args) -> Result<Self, Error> {
+        let dep = DeploymentConfig::load(&args.config)?;
+        let (index, plant) = dep.plant_for_process(args.plant.as_deref())?;
+        let cfg = crate::PlantConfig::for_plant(plant)?;
+        Ok(Self {
+            setup: Setup {
+                name: dep.plant_process_name(&plant.name),
+                dep: dep.clone(),
+                config: args.config,
+                duration_s: args.duration,
+                phase: Phase::Io,
+            },
+            plant: plant.name.clone(),
+            index,
+            cfg,
+        })
+    }
+
+    fn setup(&self) -> &Setup {
+        &self.setup
+    }
+
+    /// Ready once it has published (after its first cycle); safe while its watchdog holds.
+    fn hooks(&self) -> Option<Hooks<PlantProcess, crate::reload::PlantReload>> {
+        Some(Hooks {
+            ready: |_: &PlantProcess| true,
+            safe: |p: &PlantProcess| p.gate.watchdog.in_safe(),
+            apply: crate::reload::apply,
+        })
+    }
+
+    fn loader(&mut self) -> Option<Loader<crate::reload::PlantReload>> {
+        let reloader =
+            crate::reload::Reloader::new(self.setup.dep.clone(), &self.plant, self.cfg.clone());
+        Some(Box::new(move |p: &std::path::Path| reloader.load(p)))
+    }
+
+    fn open(&mut self, ports: &Ports) -> Result<PlantProcess, Error> {
+        let dep = &self.setup.dep;
+        let timeout_ns = (dep.watchdog.command_timeout_ms * 1e6) as u64;
+        let id = PlantId {
+            name: &self.plant,
+            process: &self.setup.name,
+            index: self.index,
+        };
+        let plant = Plant::new(self.cfg.clone());
+        Ok(PlantProcess::open(
+            plant,
+            ports,
+            id,
+            dep.rate_hz,
+            timeout_ns,
+        )?)
+    }
+
+    fn running(&self, p: &PlantProcess, rt_report: &RtReport) {
+        tracing::info!(mode = ?p.plant.cfg.wheel_mode, substeps = p.plant.cfg.substeps, ?rt_report, "plant running");
+    }
+
+    fn finish(self, p: PlantProcess, ran: Result<ProcessSummary, Error>) -> Result<(), Error> {
+        ran?.with_kind(crate::summary::PlantSummary::of(&p)).print();
+        Ok(())
+    }
 }

@@ -38,9 +38,9 @@ impl Reloader {
 
     /// Loads and validates `path`; refuses changes the running plant cannot take.
     pub fn load(&self, path: &Path) -> Result<PlantReload, String> {
-        let dep = DeploymentConfig::load(path).map_err(|e| e.to_string())?;
+        let dep = DeploymentConfig::load(path)?;
         let (_, entry) = dep.plant_for_process(Some(&self.name))?;
-        let cfg = PlantConfig::for_plant(entry).map_err(|e| e.to_string())?;
+        let cfg = PlantConfig::for_plant(entry)?;
         if dep.name != self.dep.name || dep.rate_hz != self.dep.rate_hz {
             return Err("name, rate_hz: cannot change at runtime (restart)".into());
         }

@@ -60,3 +60,15 @@ pub fn process<'a>(report: &'a serde_json::Value, name: &str) -> &'a serde_json:
         .and_then(|ps| ps.iter().find(|p| p["name"] == name))
         .unwrap_or_else(|| panic!("no process {name} in {report}"))
 }
+
+/// The exit summary of process `name` in an `up` report, as its kind's type
+/// (`tandem_plant::summary::Summary`, `tandem_daemon::summary::Summary`, …).
+pub fn summary<T: serde::de::DeserializeOwned>(report: &serde_json::Value, name: &str) -> T {
+    typed(&process(report, name)["summary"])
+}
+
+/// `v` as `T` (a summary as its kind's type), or a panic showing `v`.
+pub fn typed<T: serde::de::DeserializeOwned>(v: &serde_json::Value) -> T {
+    serde_json::from_value(v.clone())
+        .unwrap_or_else(|e| panic!("not the expected type ({e}): {v:#}"))
+}

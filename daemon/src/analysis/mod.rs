@@ -66,11 +66,11 @@ impl Impedance {
             ("stiffness_n_m", self.stiffness_n_m),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(GainsError::Invalid {
-                    path: format!("{path}.{f}"),
-                    value: format!("{v}"),
-                    allowed: "must be finite and >= 0".into(),
-                });
+                return Err(GainsError::new(
+                    format!("{path}.{f}"),
+                    format!("{v}"),
+                    "must be finite and >= 0",
+                ));
             }
         }
         Ok(())
@@ -122,18 +122,18 @@ impl AnalysisInputs {
             && g.omega_max_rad_s.is_finite()
             && g.omega_max_rad_s > g.omega_min_rad_s)
         {
-            return Err(GainsError::Invalid {
-                path: "analysis.grid".into(),
-                value: format!("[{}, {}]", g.omega_min_rad_s, g.omega_max_rad_s),
-                allowed: "needs 0 < omega_min_rad_s < omega_max_rad_s".into(),
-            });
+            return Err(GainsError::new(
+                "analysis.grid",
+                format!("[{}, {}]", g.omega_min_rad_s, g.omega_max_rad_s),
+                "needs 0 < omega_min_rad_s < omega_max_rad_s",
+            ));
         }
         if !(2..=1_000_000).contains(&g.points) {
-            return Err(GainsError::Invalid {
-                path: "analysis.grid.points".into(),
-                value: format!("{}", g.points),
-                allowed: "must be in 2..=1000000".into(),
-            });
+            return Err(GainsError::new(
+                "analysis.grid.points",
+                format!("{}", g.points),
+                "must be in 2..=1000000",
+            ));
         }
         Ok(())
     }
@@ -358,7 +358,7 @@ pub fn analyze(gains: &Gains, inputs: &AnalysisInputs) -> Result<StabilityReport
     gains.validate()?;
     inputs.validate()?;
     if gains.primary.is_none() && gains.secondary.is_none() {
-        return Err(GainsError::Missing("primary / profile.secondary".into()));
+        return Err(crate::gains::missing("primary / profile.secondary"));
     }
     let mut subsystems = Vec::with_capacity(2);
     if gains.primary.is_some() {

@@ -7,6 +7,8 @@
 
 pub mod joint_pd;
 pub mod seed000;
+pub mod seed001;
+pub mod seed003;
 
 use crate::gains::Gains;
 use tandem_ipc::{TaskPacket, MAX_JOINTS};
@@ -132,5 +134,11 @@ pub trait RobotController {
     /// also removes their gravity compensation, and the arm sags at every re-activation.
     fn ramp_in(&self) -> bool {
         true
+    }
+}
+
+impl From<crate::laws::LawError> for tandem_runtime::Error {
+    fn from(e: crate::laws::LawError) -> Self {
+        Self::new(e)
     }
 }

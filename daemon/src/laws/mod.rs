@@ -32,6 +32,7 @@
 
 pub mod adaptive;
 pub mod admittance;
+pub mod ahpf;
 pub mod epsilon;
 pub mod force_filter;
 pub mod singularity;
@@ -39,6 +40,7 @@ pub mod task_priority;
 pub mod teleop_primary;
 pub mod teleop_secondary;
 pub mod teleop_site;
+pub mod telerehab;
 pub mod trajectory;
 
 use core::fmt;

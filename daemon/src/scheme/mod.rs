@@ -11,10 +11,14 @@
 //! | scheme | roles | devices | plants | links |
 //! |---|---|---|---|---|
 //! | [`seed000`] | `operator`, `robot` | `primary` (Phantom, 3), `secondary` (Quanser, 2) | `wmm` at `robot` | `operator`→`robot` [3, 2], `robot`→`operator` [3, 2] |
+//! | [`seed001`] | `operator` ×3, `ve` | `primary` (Phantom, 3) at each `operator` | `virtual-env` at `ve` | `operator`→`ve` \[3\], `ve`→`operator` \[3\], one pair per operator |
 //! | [`joint_pd`] | `operator`, `robot` | `primary`, `secondary` | `wmm` at `robot` | as seed 000 |
+//! | [`seed003`] | `robot` | — | `dual-arm` at `robot` | — |
 
 pub mod joint_pd;
 pub mod seed000;
+pub mod seed001;
+pub mod seed003;
 pub mod teleop_roles;
 
 use crate::config::ControllerConfig;
@@ -119,11 +123,21 @@ pub trait Scheme: Sync {
     fn profiles(&self) -> &'static [&'static str];
     /// Builds the controller of one site.
     fn controller(&self, ctx: &SiteContext) -> Result<Box<dyn RoleController>, String>;
+    /// Scheme-specific checks of a site's configuration `tandem check` runs before anything
+    /// starts (the same the controller's construction does, without opening anything).
+    fn check(&self, _ctx: &SiteContext) -> Result<(), String> {
+        Ok(())
+    }
     /// Whether the scheme has a stability analysis `tandem check` runs on its gains.
     fn has_analysis(&self) -> bool {
         false
     }
     fn report(&self) -> ReportSpec;
+    /// Checks the scheme's own parameters in the deployment (`tandem check`, before `up` starts
+    /// anything); relative paths from `dir`.
+    fn check_deployment(&self, _dep: &DeploymentConfig, _dir: &Path) -> Result<(), ConfigError> {
+        Ok(())
+    }
     /// The role named `name`.
     fn role(&self, name: &str) -> Option<&'static RoleSpec> {
         self.roles().iter().find(|r| r.name == name)
@@ -131,7 +145,12 @@ pub trait Scheme: Sync {
 }
 
 /// Every scheme `tandemd` hosts.
-pub const SCHEMES: [&dyn Scheme; 2] = [&seed000::Seed000, &joint_pd::JointPd];
+pub const SCHEMES: [&dyn Scheme; 4] = [
+    &seed000::Seed000,
+    &joint_pd::JointPd,
+    &seed001::Seed001,
+    &seed003::Seed003,
+];
 
 /// The scheme named `name`.
 pub fn find(name: &str) -> Option<&'static dyn Scheme> {
@@ -157,6 +176,8 @@ pub fn device_model_dims(model: &str) -> Option<(u32, u32)> {
 pub fn plant_model_dof(model: &str) -> Option<u32> {
     match model {
         "wmm" => Some(11),
+        "dual-arm" => Some(6),
+        "virtual-env" => Some(tandem_model::telerehab::layout::STATE_COUNT as u32),
         _ => None,
     }
 }
@@ -323,12 +344,46 @@ pub fn check_topology(dep: &DeploymentConfig) -> Result<(), ConfigError> {
     Ok(())
 }
 
+/// Runs [`Scheme::check`] of every scheme the deployment's sites use.
+pub fn check_schemes(dep: &DeploymentConfig, dir: &Path) -> Result<(), ConfigError> {
+    for s in SCHEMES {
+        if dep
+            .sites
+            .iter()
+            .any(|x| dep.site_scheme(x) == Some(s.name()))
+        {
+            s.check_deployment(dep, dir)?;
+        }
+    }
+    Ok(())
+}
+
 /// A site's scheme, role and controller.
 pub type Built = (
     &'static dyn Scheme,
     &'static RoleSpec,
     Box<dyn RoleController>,
 );
+
+/// Runs the scheme's own checks of `site` ([`Scheme::check`]).
+pub fn check_site(
+    dep: &DeploymentConfig,
+    site: &SiteConfig,
+    ctl: &ControllerConfig,
+    gains: &Gains,
+    dir: &Path,
+) -> Result<(), String> {
+    let (scheme, role) = site_role(dep, site).map_err(|e| e.to_string())?;
+    let ctx = SiteContext {
+        dep,
+        site,
+        role,
+        controller: ctl,
+        gains,
+        dir,
+    };
+    scheme.check(&ctx)
+}
 
 /// Builds the controller of `site` from the deployment.
 pub fn build_controller(

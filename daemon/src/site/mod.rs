@@ -10,6 +10,9 @@ use tandem_ipc::{lifecycle, ControlRequest, HasHeader, Limits, Validate};
 use tandem_runtime::metrics::LoopMetrics;
 use tandem_runtime::ports::{drain, Sub};
 use tandem_runtime::status::StatusReporter;
+use tandem_runtime::watchdog::Liveness;
+
+pub use crate::summary::InputWatchdog;
 
 /// How far a sender's stamp may lie in this receiver's future, ns (same host clock).
 pub const STAMP_FUTURE_TOLERANCE_NS: u64 = 5_000_000;
@@ -33,10 +36,8 @@ pub struct InputTrack<T: Copy> {
     pub limits: Limits,
     pub received: u64,
     pub rejected: u64,
-    /// Fresh → stale transitions.
-    pub trips: u64,
-    /// Stale → fresh transitions (the first included).
-    pub recoveries: u64,
+    /// Fresh → stale transitions (faults), the wait for the first sample, recoveries.
+    pub liveness: Liveness,
     /// Largest age of the newest accepted sample when the input went stale, ns.
     pub detect_age_max_ns: u64,
     was_fresh: bool,
@@ -56,8 +57,7 @@ impl<
             limits,
             received: 0,
             rejected: 0,
-            trips: 0,
-            recoveries: 0,
+            liveness: Liveness::default(),
             detect_age_max_ns: 0,
             was_fresh: false,
         }
@@ -88,14 +88,11 @@ impl<
         let age = now_ns.saturating_sub(self.stamp_ns);
         let fresh = self.accepted_at_ns.is_some() && age <= self.timeout_ns;
         if self.was_fresh && !fresh {
-            self.trips += 1;
             m.watchdog_trips += 1;
             self.detect_age_max_ns = self.detect_age_max_ns.max(age);
             self.guard.reset();
         }
-        if fresh && !self.was_fresh {
-            self.recoveries += 1;
-        }
+        self.liveness.update(now_ns, fresh, false);
         self.was_fresh = fresh;
         fresh
     }
@@ -115,13 +112,17 @@ impl<
     }
 
     /// The watchdog figures of the exit summary.
-    pub fn json(&self) -> serde_json::Value {
-        serde_json::json!({
-            "received": self.received, "rejected": self.rejected,
-            "trips": self.trips, "recoveries": self.recoveries,
-            "detect_age_max_ns": self.detect_age_max_ns, "timeout_ns": self.timeout_ns,
-            "gaps": self.guard.gaps,
-        })
+    pub fn summary(&self) -> InputWatchdog {
+        InputWatchdog {
+            received: self.received,
+            rejected: self.rejected,
+            liveness: self.liveness.counts,
+            detect_age_max_ns: self.detect_age_max_ns,
+            timeout_ns: self.timeout_ns,
+            gaps: self.guard.gaps,
+            bad_descriptors: None,
+            activations: None,
+        }
     }
 }
 
@@ -259,7 +260,7 @@ impl Ramp {
 }
 
 /// Output-conditioning counters.
-#[derive(Debug, Default, Clone, Copy)]
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct OutputCounters {
     pub non_finite: u64,
     pub clamped: u64,

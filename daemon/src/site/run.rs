@@ -17,6 +17,7 @@
 use super::io::{JointOut, SiteIn, SiteOut};
 use super::{condition, Component, EstopLatch, InputTrack, OutputCounters, Ramp};
 use crate::scheme::{RoleController, RoleSpec};
+use crate::summary::SiteWatchdog;
 use tandem_ipc::names::LinkEnd;
 use tandem_ipc::{
     command_mode, flags, read_name, source, ControlRequest, DeviceDescriptor, Header, JointCommand,
@@ -316,20 +317,22 @@ impl Site {
         ))
     }
 
-    /// The watchdog figures of the exit summary: every endpoint and link.
-    pub fn watchdog_json(&self) -> serde_json::Value {
-        let mut m = serde_json::Map::new();
+    /// The watchdog figures of the exit summary: every endpoint and incoming link (`link_<name>`).
+    pub fn watchdog_summary(&self) -> SiteWatchdog {
+        let mut endpoints = std::collections::BTreeMap::new();
         for d in &self.joints {
-            let mut j = d.track.json();
-            j["bad_descriptors"] = d.bad_descriptors.into();
-            j["activations"] = d.component.activations.into();
-            m.insert(d.name.clone(), j);
+            let mut w = d.track.summary();
+            w.bad_descriptors = Some(d.bad_descriptors);
+            w.activations = Some(d.component.activations);
+            endpoints.insert(d.name.clone(), w);
         }
         for l in &self.links_in {
-            m.insert(format!("link_{}", l.name), l.track.json());
+            endpoints.insert(format!("link_{}", l.name), l.track.summary());
         }
-        m.insert("stalls".into(), self.stalls.into());
-        m.into()
+        SiteWatchdog {
+            endpoints,
+            stalls: self.stalls,
+        }
     }
 
     fn poll_joints(&mut self, now: u64, m: &mut LoopMetrics) -> bool {

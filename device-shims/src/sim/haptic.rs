@@ -139,20 +139,18 @@ pub fn inverse_kinematics<M: HapticModel<N>, const N: usize>(
     m: &M,
     target: &SVector<f64, N>,
     guess: SVector<f64, N>,
-) -> Result<SVector<f64, N>, String> {
+) -> Result<SVector<f64, N>, tandem_runtime::Error> {
     let mut q = guess;
     for _ in 0..100 {
-        let e = target - m.fk(&q).map_err(|e| e.to_string())?;
+        let e = target - m.fk(&q).map_err(tandem_runtime::Error::new)?;
         if e.norm() < 1e-10 {
             return Ok(q);
         }
-        let j = m.jacobian(&q).map_err(|e| e.to_string())?;
+        let j = m.jacobian(&q).map_err(tandem_runtime::Error::new)?;
         let dq = j.try_inverse().ok_or("singular Jacobian in IK")? * e;
         q += dq.map(|x| x.clamp(-0.2, 0.2));
     }
-    Err(format!(
-        "handle position {target:?} not reachable (IK did not converge)"
-    ))
+    Err(format!("handle position {target:?} not reachable (IK did not converge)").into())
 }
 
 impl<M: HapticModel<N>, const N: usize> SimHaptic<M, N> {

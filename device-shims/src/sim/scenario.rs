@@ -1,6 +1,7 @@
 //! The operator scripts of a deployment: `[scenario.primary]` (operator 1, the device with
 //! `task = "primary"`) and `[scenario.secondary]` (operator 2), inline or from
-//! `[scenario] file = "path"` (relative to the deployment file), plus the operator impedance
+//! `[scenario] file = "path"` (relative to the deployment file), or `[scenario.<device name>]`
+//! for one device of several with the same task, plus the operator impedance
 //! from the device's `[device.params.operator]`.
 
 use super::haptic::{HapticInfo, HapticModel, SimHaptic};
@@ -53,6 +54,22 @@ pub fn script_for_task(
     }
 }
 
+/// The script of device `dev`: `[scenario.<device name>]` if the scenario has one (several
+/// operators with the same task, each their own script: seed 001's three Phantoms), else the
+/// script of its task.
+pub fn script_for_device(
+    dep: &tandem_runtime::DeploymentConfig,
+    dev: &tandem_runtime::config::DeviceConfig,
+    deployment_dir: &Path,
+) -> Result<Option<(ScriptConfig, String)>, ConfigError> {
+    let (table, _) = dep.resolved_scenario(deployment_dir)?;
+    if table.get(&dev.name).is_some() {
+        script_for_task(dep, &dev.name, deployment_dir)
+    } else {
+        script_for_task(dep, &dev.task, deployment_dir)
+    }
+}
+
 /// The simulated device (with its scripted operator) of `dev`, the deployment's device number
 /// `index`: operator parameters from `dev.params`, the script of its task from the scenario
 /// (a still-holding operator if the scenario has none).
@@ -64,14 +81,13 @@ pub fn sim_device<M: HapticModel<N>, const N: usize>(
     dev: &tandem_runtime::config::DeviceConfig,
     index: usize,
     dir: &Path,
-) -> Result<SimHaptic<M, N>, String> {
-    let params = SimDeviceParams::from_table(&dev.params, &format!("device[{index}].params"))
-        .map_err(|e| e.to_string())?;
-    let script = match script_for_task(dep, &dev.task, dir).map_err(|e| e.to_string())? {
-        Some((c, path)) => Script::<N>::from_config(&c, &path).map_err(|e| e.to_string())?,
+) -> Result<SimHaptic<M, N>, tandem_runtime::Error> {
+    let params = SimDeviceParams::from_table(&dev.params, &format!("device[{index}].params"))?;
+    let script = match script_for_device(dep, dev, dir)? {
+        Some((c, path)) => Script::<N>::from_config(&c, &path)?,
         None => {
             let guess_q = SVector::<f64, N>::from_column_slice(&guess);
-            let home = model.fk(&guess_q).map_err(|e| e.to_string())?;
+            let home = model.fk(&guess_q).map_err(tandem_runtime::Error::new)?;
             Script::hold(home, home)
         }
     };
@@ -82,5 +98,5 @@ pub fn sim_device<M: HapticModel<N>, const N: usize>(
         info,
         SVector::<f64, N>::from_column_slice(&guess),
     )
-    .map_err(|e| format!("device[{index}]: {e}"))
+    .map_err(|e| format!("device[{index}]: {e}").into())
 }

@@ -9,6 +9,7 @@
 mod common;
 
 mod devices;
+mod dual_arm_props;
 mod gen3_props;
 mod gen3_reference;
 mod misc;

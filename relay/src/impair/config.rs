@@ -346,6 +346,12 @@ impl fmt::Display for ConfigError {
 
 impl std::error::Error for ConfigError {}
 
+impl From<ConfigError> for tandem_runtime::Error {
+    fn from(e: ConfigError) -> Self {
+        Self::new(e)
+    }
+}
+
 /// Checks that `v` is finite and in `[lo, hi]`.
 pub(crate) fn check_range(
     field: &'static str,
@@ -631,7 +637,7 @@ impl RelayConfigError {
     /// inside the table), `relay`, or the deployment error's own field.
     pub fn field(&self) -> String {
         match self {
-            RelayConfigError::Deployment(e) => e.field.clone(),
+            RelayConfigError::Deployment(e) => e.path.clone(),
             RelayConfigError::Settings { .. } => "relay".into(),
             RelayConfigError::Parse { index, key, .. } => match key {
                 Some(k) => format!("link[{index}].{k}"),
@@ -671,6 +677,12 @@ impl fmt::Display for RelayConfigError {
 }
 
 impl std::error::Error for RelayConfigError {}
+
+impl From<RelayConfigError> for tandem_runtime::Error {
+    fn from(e: RelayConfigError) -> Self {
+        Self::new(e)
+    }
+}
 
 /// Reads one link's impairments (`deny_unknown_fields` throughout). On error, finds the entry's
 /// top-level key that is refused (each key alone, as every field has a default) so the error can

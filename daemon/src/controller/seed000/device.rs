@@ -57,11 +57,14 @@ pub(super) struct LocalJoint<const N: usize, const P: usize> {
 }
 
 impl<const N: usize, const P: usize> LocalJoint<N, P> {
-    pub fn new(cfg: AdaptiveConfig<N, P>, upsilon: SVector<f64, N>) -> Result<Self, String> {
+    pub fn new(
+        cfg: AdaptiveConfig<N, P>,
+        upsilon: SVector<f64, N>,
+    ) -> Result<Self, tandem_runtime::Error> {
         Ok(Self {
             k_gain: cfg.k_gain,
             scale: 1.0,
-            law: AdaptiveLaw::new(cfg).map_err(|e| e.to_string())?,
+            law: AdaptiveLaw::new(cfg)?,
             upsilon,
             last_pinv: (SMatrix::zeros(), SMatrix::zeros()),
             out: AdaptiveOutput::default(),

@@ -52,8 +52,8 @@ pub struct Seed000Operator {
 impl Seed000Operator {
     /// Builds the controller from a gains profile (needs primary, secondary, local1, local2).
     pub fn new(gains: &Gains) -> Result<Self, String> {
-        let g1 = gains.primary_gains().map_err(|e| e.to_string())?;
-        let g2 = gains.secondary_gains().map_err(|e| e.to_string())?;
+        let g1 = gains.primary_gains()?;
+        let g2 = gains.secondary_gains()?;
         let l1 = gains
             .local1
             .as_ref()
@@ -159,8 +159,8 @@ impl OperatorController for Seed000Operator {
     /// the filter states and θ̂ (clamped into the new bounds). Υ couples the two sites'
     /// reference motions, so a change of it is refused (restart both sites).
     fn reload(&mut self, gains: &Gains) -> Result<(), String> {
-        let g1 = gains.primary_gains().map_err(|e| e.to_string())?;
-        let g2 = gains.secondary_gains().map_err(|e| e.to_string())?;
+        let g1 = gains.primary_gains()?;
+        let g2 = gains.secondary_gains()?;
         if g1.upsilon_s_per_kg != self.primary.gains.upsilon_s_per_kg
             || g2.upsilon_s_per_kg != self.secondary.gains.upsilon_s_per_kg
         {

@@ -44,10 +44,7 @@ pub(super) fn local_adaptive_config<const N: usize, const P: usize>(
 ) -> Result<AdaptiveConfig<N, P>, String> {
     let (theta0, lower, upper) = parameter_bounds(nominal, 1e-3);
     let cfg = AdaptiveConfig {
-        k_gain: g
-            .k_gain_nm_s
-            .to_svector(&format!("{path}.k_gain_nm_s"))
-            .map_err(|e| e.to_string())?,
+        k_gain: g.k_gain_nm_s.to_svector(&format!("{path}.k_gain_nm_s"))?,
         rate: SVector::repeat(g.rate),
         lower,
         upper,

@@ -241,10 +241,10 @@ impl Seed000Robot {
     /// Builds the controller. Teleop needs `primary`/`secondary`; tracking needs `trajectory`.
     pub fn new(gains: &Gains, opts: RobotOptions) -> Result<Self, String> {
         let wmm = Wmm::default();
-        let adm = gains.admittance_config().map_err(|e| e.to_string())?;
+        let adm = gains.admittance_config()?;
         let (theta0, lower, upper) = parameter_bounds(&wmm_nominal(&wmm, &adm), 1e-2);
         let k_gain = discrete_gain_cap(
-            &gains.remote_k_gain().map_err(|e| e.to_string())?,
+            &gains.remote_k_gain()?,
             &wmm.mass_matrix(&tandem_model::q_re0()).diagonal(),
         );
         let cfg = AdaptiveConfig {
@@ -257,15 +257,15 @@ impl Seed000Robot {
         };
         let k_gain = cfg.k_gain;
         let adaptive = AdaptiveLaw::new(cfg).map_err(|e| format!("profile.remote: {e}"))?;
-        let admittance = Admittance::new(gains.admittance_config().map_err(|e| e.to_string())?)
+        let admittance = Admittance::new(gains.admittance_config()?)
             .map_err(|e| format!("profile.admittance: {e}"))?;
         let sing = gains.singularity_gains();
         sing.validate()
             .map_err(|e| format!("profile.redundancy: {e}"))?;
         let drive = match opts.mode {
             Mode::Teleop => {
-                let g1 = gains.primary_gains().map_err(|e| e.to_string())?;
-                let g2 = gains.secondary_gains().map_err(|e| e.to_string())?;
+                let g1 = gains.primary_gains()?;
+                let g2 = gains.secondary_gains()?;
                 let p1 = PrimaryRobotSite::new(g1).map_err(|e| format!("profile.primary: {e}"))?;
                 let p2 = SecondaryRobotSite::new(g2, g1.upsilon_s_per_kg)
                     .map_err(|e| format!("profile.secondary: {e}"))?;
@@ -633,11 +633,9 @@ impl Seed000Robot {
 fn tracking_gains(t: &TrajectoryGains) -> Result<(Vector3<f64>, Vector2<f64>), String> {
     Ok((
         t.gamma_e_per_s
-            .to_svector::<3>("profile.trajectory.gamma_e_per_s")
-            .map_err(|e| e.to_string())?,
+            .to_svector::<3>("profile.trajectory.gamma_e_per_s")?,
         t.gamma_p_per_s
-            .to_svector::<2>("profile.trajectory.gamma_p_per_s")
-            .map_err(|e| e.to_string())?,
+            .to_svector::<2>("profile.trajectory.gamma_p_per_s")?,
     ))
 }
 
@@ -659,12 +657,12 @@ impl RobotController for Seed000Robot {
     /// (15)/(19) keeps θ̂, the filters of (61)/(49d) and the admittance velocity are kept; Υ1
     /// cannot change.
     fn reload(&mut self, gains: &Gains) -> Result<(), String> {
-        let adm = gains.admittance_config().map_err(|e| e.to_string())?;
+        let adm = gains.admittance_config()?;
         adm.validate()
             .map_err(|e| format!("profile.admittance: {e}"))?;
         let (_, lower, upper) = parameter_bounds(&wmm_nominal(&self.wmm, &adm), 1e-2);
         let k_gain = discrete_gain_cap(
-            &gains.remote_k_gain().map_err(|e| e.to_string())?,
+            &gains.remote_k_gain()?,
             &self.wmm.mass_matrix(&tandem_model::q_re0()).diagonal(),
         );
         let cfg = AdaptiveConfig {
@@ -681,8 +679,8 @@ impl RobotController for Seed000Robot {
             .map_err(|e| format!("profile.redundancy: {e}"))?;
         let new = match &self.drive {
             Drive::Teleop { ee, .. } => {
-                let g1 = gains.primary_gains().map_err(|e| e.to_string())?;
-                let g2 = gains.secondary_gains().map_err(|e| e.to_string())?;
+                let g1 = gains.primary_gains()?;
+                let g2 = gains.secondary_gains()?;
                 if g1.upsilon_s_per_kg != ee.gains.upsilon_s_per_kg {
                     return Err(
                         "profile.primary.upsilon_s_per_kg: cannot change at runtime (restart)"

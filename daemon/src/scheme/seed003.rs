@@ -1,0 +1,265 @@
+//! Seed 003 (Ren et al. 2017): adaptive hybrid position/force control of two planar arms
+//! holding an unknown object (AHPF), and the conventional scheme (CHPF). One site, role
+//! `robot`, one `dual-arm` plant; no device, no link.
+//!
+//! Configuration (besides the `[[plant]]`'s own parameters, whose `surface` and `initial_q` the
+//! controller reads too: the environment geometry is known, Assumption 3):
+//! ```toml
+//! [scenario]
+//! controller = "ahpf"       # or "chpf"
+//! trajectory = "flat"       # free (72) | flat (73) | curved (75); default: the plant's surface
+//! offset_m = [0.0, 0.0, 0.0] # added to the desired tip pose (x, y, θ)
+//! ```
+//! Gains: profile `paper` (Sec. 5, [`AhpfGains::PAPER`]) and `stable` ([`STABLE`]).
+
+use super::{PlantSlot, ReportSpec, RoleController, RoleSpec, Scheme, SiteContext};
+use crate::controller::seed003::Seed003Robot;
+use crate::laws::ahpf::control::{Ahpf, AhpfGains, Variant};
+use crate::laws::ahpf::trajectory::Trajectory;
+use nalgebra::{Vector2, Vector3};
+use tandem_model::dual_arm::PAPER_Q0;
+use tandem_model::{DualArm, Surface};
+
+/// The seed-003 scheme.
+pub struct Seed003;
+
+/// The one role: the dual-arm robot site.
+pub const ROBOT: RoleSpec = RoleSpec {
+    name: "robot",
+    about: "two planar 3R arms holding one object (dual-arm plant), AHPF or CHPF",
+    devices: &[],
+    plants: &[PlantSlot {
+        model: "dual-arm",
+        dof: 6,
+    }],
+    links_in: &[],
+    links_out: &[],
+};
+
+const ROLES: [RoleSpec; 1] = [ROBOT];
+
+/// Gain profiles of the scheme.
+pub const PROFILES: &[&str] = &["paper", "stable"];
+
+/// Profile `stable`: the Sec. 5 gains except `L_k` = 0.002 (not 0.2). With the paper's L_k the
+/// kinematic update (49) runs away within a second in this plant (θ̂_k reaches metres while
+/// the 7.8 cm initial tip offset of (72) is being corrected; measured in
+/// `daemon/tests/seed003_closed_loop.rs`); a hundredth of it keeps the loop stable and still
+/// adapts (it lowers the free-space tip error from 2.7 mm with L_k = 0 to 2.0 mm).
+pub const STABLE: AhpfGains = AhpfGains {
+    l_k: 0.002,
+    ..AhpfGains::PAPER
+};
+
+/// How often the reachability check samples the trajectory, s.
+const REACH_STEP_S: f64 = 0.01;
+
+/// What a seed-003 site runs, read from the deployment.
+#[derive(Debug, Clone)]
+pub struct Seed003Setup {
+    pub variant: Variant,
+    pub gains: AhpfGains,
+    pub trajectory: Trajectory,
+    pub offset: Vector3<f64>,
+    pub surface: Surface,
+    pub chain: DualArm,
+    pub duration_s: f64,
+}
+
+fn err(field: &str, value: impl std::fmt::Display, allowed: &str) -> String {
+    format!("{field} = {value}: allowed {allowed}")
+}
+
+fn str_key<'a>(t: &'a toml::Table, key: &str, field: &str) -> Result<Option<&'a str>, String> {
+    match t.get(key) {
+        None => Ok(None),
+        Some(toml::Value::String(s)) => Ok(Some(s)),
+        Some(v) => Err(err(field, v, "a string")),
+    }
+}
+
+fn floats<const N: usize>(
+    t: &toml::Table,
+    key: &str,
+    field: &str,
+) -> Result<Option<[f64; N]>, String> {
+    let Some(v) = t.get(key) else { return Ok(None) };
+    let bad = || err(field, v, &format!("an array of {N} finite numbers"));
+    let a = v.as_array().ok_or_else(bad)?;
+    if a.len() != N {
+        return Err(bad());
+    }
+    let mut out = [0.0; N];
+    for (o, x) in out.iter_mut().zip(a) {
+        *o = x
+            .as_float()
+            .or_else(|| x.as_integer().map(|i| i as f64))
+            .ok_or_else(bad)?;
+        if !o.is_finite() {
+            return Err(bad());
+        }
+    }
+    Ok(Some(out))
+}
+
+impl Seed003Setup {
+    /// Reads and checks the set-up of `site`: profile, `[scenario]`, the plant's surface and
+    /// start, and that the whole desired trajectory is reachable by both arms.
+    pub fn from_context(ctx: &SiteContext) -> Result<Self, String> {
+        let dep = ctx.dep;
+        let si = dep.site_index(&ctx.site.name).unwrap_or(0);
+        let profile = ctx
+            .site
+            .profile
+            .clone()
+            .unwrap_or_else(|| ctx.controller.profile.clone());
+        let gains = match profile.as_str() {
+            "paper" => AhpfGains::PAPER,
+            "stable" => STABLE,
+            p => {
+                return Err(err(
+                    &format!("site[{si}].profile"),
+                    format!("{p:?}"),
+                    &format!("one of {PROFILES:?}"),
+                ))
+            }
+        };
+        gains
+            .validate()
+            .map_err(|(f, v)| err(&format!("profile {profile}.{f}"), v, "a finite value > 0"))?;
+        let sc = &dep.scenario;
+        let variant = match str_key(sc, "controller", "scenario.controller")?.unwrap_or("ahpf") {
+            "ahpf" => Variant::Ahpf,
+            "chpf" => Variant::Chpf,
+            v => {
+                return Err(err(
+                    "scenario.controller",
+                    format!("{v:?}"),
+                    "\"ahpf\" or \"chpf\"",
+                ))
+            }
+        };
+        let (pi, plant) = dep
+            .plants
+            .iter()
+            .enumerate()
+            .find(|(_, p)| p.site == ctx.site.name)
+            .ok_or_else(|| format!("site {:?} has no dual-arm plant", ctx.site.name))?;
+        let pfield = format!("plant[{pi}]");
+        let surface_name =
+            str_key(&plant.params, "surface", &format!("{pfield}.surface"))?.unwrap_or("free");
+        let surface = match surface_name {
+            "free" => Surface::Free,
+            "flat" => Surface::paper_flat(),
+            "curved" => Surface::paper_cylinder(),
+            v => {
+                return Err(err(
+                    &format!("{pfield}.surface"),
+                    format!("{v:?}"),
+                    "\"free\", \"flat\" or \"curved\"",
+                ))
+            }
+        };
+        let tr_name = str_key(sc, "trajectory", "scenario.trajectory")?.unwrap_or(surface_name);
+        let trajectory = Trajectory::parse(tr_name).ok_or_else(|| {
+            err(
+                "scenario.trajectory",
+                format!("{tr_name:?}"),
+                "\"free\", \"flat\" or \"curved\"",
+            )
+        })?;
+        let offset = floats::<3>(sc, "offset_m", "scenario.offset_m")?.unwrap_or([0.0; 3]);
+        let q0 = floats::<6>(&plant.params, "initial_q", &format!("{pfield}.initial_q"))?
+            .unwrap_or(PAPER_Q0);
+        let p = DualArm::paper();
+        let tip0 = p.tip_pose(&p.object_from_flange1(&p.flange_poses(&PAPER_Q0)[0]));
+        let chain = DualArm::closed_at(p.arms, p.r, &q0, &tip0, p.object_mass, p.object_inertia);
+        let duration_s = dep.duration_s.unwrap_or(60.0).clamp(0.0, 3600.0);
+        let s = Self {
+            variant,
+            gains,
+            trajectory,
+            offset: Vector3::from_column_slice(&offset),
+            surface,
+            chain,
+            duration_s,
+        };
+        s.check_reachable()?;
+        Ok(s)
+    }
+
+    /// Every sample of the desired tip pose over the run must put both grasps within reach of
+    /// their arm (the inverse kinematics of each flange pose exists).
+    pub fn check_reachable(&self) -> Result<(), String> {
+        let n = (self.duration_s / REACH_STEP_S).ceil() as usize;
+        for k in 0..=n {
+            let t = k as f64 * REACH_STEP_S;
+            let x_t = self.trajectory.at(t, &self.offset).x;
+            let x_o = self.chain.object_from_tip(&x_t);
+            for i in 0..2 {
+                let g = self.chain.grasp_pose(&x_o, i);
+                if self.chain.arms[i].ik(&g, 1.0).is_none() {
+                    let b = &self.chain.arms[i].base;
+                    let w = Vector2::new(g.x, g.y) - Vector2::new(b[0], b[1]);
+                    return Err(err(
+                        "scenario.offset_m",
+                        format!(
+                            "{:?} (trajectory unreachable at t = {t:.2} s: arm {}'s grasp {:.3} m from its base)",
+                            self.offset.as_slice(),
+                            i + 1,
+                            w.norm()
+                        ),
+                        "a desired tip trajectory both arms can reach for the whole run",
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    pub fn law(&self) -> Ahpf {
+        Ahpf::new(
+            self.variant,
+            self.gains,
+            self.trajectory,
+            self.offset,
+            self.surface,
+            &self.chain,
+        )
+    }
+}
+
+impl Scheme for Seed003 {
+    fn name(&self) -> &'static str {
+        "seed003"
+    }
+    fn about(&self) -> &'static str {
+        "dual-arm adaptive hybrid position/force control of an unknown object (Ren et al.)"
+    }
+    fn roles(&self) -> &'static [RoleSpec] {
+        &ROLES
+    }
+    fn profiles(&self) -> &'static [&'static str] {
+        PROFILES
+    }
+    fn check(&self, ctx: &SiteContext) -> Result<(), String> {
+        Seed003Setup::from_context(ctx).map(|_| ())
+    }
+    fn controller(&self, ctx: &SiteContext) -> Result<Box<dyn RoleController>, String> {
+        let s = Seed003Setup::from_context(ctx)?;
+        let tele = crate::controller::seed003::telemetry::open(ctx)?;
+        Ok(Box::new(Seed003Robot::new(s.law(), tele)))
+    }
+    fn report(&self) -> ReportSpec {
+        ReportSpec {
+            figures: &[
+                "seed003-tip",
+                "seed003-forces",
+                "seed003-com",
+                "seed003-params",
+                "seed003-top",
+            ],
+            table: "AHPF against CHPF: tip, internal-force and contact-force errors (last 5 s)",
+        }
+    }
+}

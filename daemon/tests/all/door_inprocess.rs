@@ -1,0 +1,317 @@
+//! The door-opening task of the default deployment (`config/door-opening-delay.toml`), closed
+//! in one process: the two simulated devices with their scripted operators (the shim library),
+//! both seed-000 site controllers, the WMM plant with door, obstacle and F/T sensor (the plant
+//! library), and a delay line of T1 / T2 cycles between the sites. No transport: the same
+//! libraries the processes run, stepped one 1 ms cycle at a time, so the task's outcome is
+//! checked deterministically and fast; the cross-process run is `tests/tests/all/door.rs`.
+
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+use tandem_daemon::config::{ControllerConfig, TaskFrames};
+use tandem_daemon::controller::seed000::{Seed000Operator, Seed000Robot};
+use tandem_daemon::controller::{
+    OperatorController, OperatorIn, OperatorOut, RobotController, RobotIn, RobotOut,
+};
+use tandem_ipc::{JointState, TaskPacket};
+use tandem_model::gen3::GEN3_EFFORT_LIMITS;
+use tandem_model::{Pantograph, Phantom};
+use tandem_plant::process::safe_input;
+use tandem_plant::{Plant, PlantConfig, PlantInput};
+use tandem_runtime::DeploymentConfig;
+use tandem_shim::sim::haptic::{HapticModel, PANTOGRAPH_GUESS, PHANTOM_GUESS};
+use tandem_shim::sim::scenario::sim_device;
+use tandem_shim::sim::{pantograph_info, phantom_info, SimHaptic};
+use tandem_shim::Driver;
+
+fn config_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../config")
+}
+
+/// A simulated device with the torque limit of its descriptor.
+struct Device<M: HapticModel<N>, const N: usize> {
+    sim: SimHaptic<M, N>,
+    torque_max: [f64; tandem_ipc::MAX_JOINTS],
+    state: JointState,
+}
+
+impl<M: HapticModel<N>, const N: usize> Device<M, N> {
+    fn new(sim: SimHaptic<M, N>) -> Self {
+        let d = sim.descriptor();
+        Self {
+            sim,
+            torque_max: d.torque_max,
+            state: JointState::zeroed(),
+        }
+    }
+    fn read(&mut self, dt: f64, into: &mut tandem_daemon::controller::DeviceIn) {
+        self.sim.read(0, dt, &mut self.state).expect("device model");
+        into.dof = N;
+        into.q = self.state.q;
+        into.qd = self.state.qd;
+        into.f_h = self.state.wrench;
+        into.fresh = true;
+    }
+    fn write(&mut self, tau: &[f64; tandem_ipc::MAX_JOINTS]) {
+        let mut t = *tau;
+        for (x, m) in t.iter_mut().zip(self.torque_max) {
+            *x = x.clamp(-m, m);
+        }
+        self.sim.write(&t).expect("device write");
+    }
+}
+
+/// What a run reached.
+#[derive(Debug, Clone, Copy, Default)]
+struct Outcome {
+    door_max_deg: f64,
+    collisions: u64,
+    max_f_ee_n: f64,
+    grasped: bool,
+    diverged_at_s: Option<f64>,
+    /// The scenario's `success_door_angle_deg`.
+    success_deg: f64,
+    /// Largest |τ − τ_hold|/τ_max of the arm on the first cycle after the fault's hold, τ_hold
+    /// the plant's safe input at that moment (what the plant measures on a resume).
+    resume_ratio: f64,
+}
+
+/// A robot-site fault during the run: at `at_s` the robot controller stops for `hold_s` (the
+/// plant holds in its safe state meanwhile); then the same controller is re-activated
+/// (a stall) or a new one is built and activated (a kill and restart).
+#[derive(Debug, Clone, Copy)]
+struct Fault {
+    at_s: f64,
+    hold_s: f64,
+    restart: bool,
+}
+
+/// Runs the deployment `file` for `seconds`, printing a trace every `trace_s` (0: none); the
+/// robot-site controller is re-activated at `reactivate_s` (as after a stale plant sample).
+fn run(file: &str, seconds: f64, trace_s: f64, fault: Option<Fault>) -> Outcome {
+    let dir = config_dir();
+    let dep = DeploymentConfig::load(&dir.join(file)).expect("deployment");
+    let (ctl, gains) = ControllerConfig::from_deployment(&dep, Some(&dir)).expect("controller");
+    let frames = TaskFrames::from_deployment(&dep, &dir).expect("frames");
+    let mut op = Seed000Operator::new(&gains)
+        .expect("operator")
+        .with_frames(frames);
+    let mut rob = Seed000Robot::new(&gains, ctl.robot_options()).expect("robot");
+    let dev = |task: &str| {
+        dep.devices
+            .iter()
+            .enumerate()
+            .find(|(_, d)| d.task == task)
+            .expect("device for task")
+    };
+    let (i1, d1) = dev("primary");
+    let (i2, d2) = dev("secondary");
+    let mut phantom = Device::new(
+        sim_device(
+            Phantom::default(),
+            phantom_info(&d1.name, dep.rate_hz),
+            PHANTOM_GUESS,
+            &dep,
+            d1,
+            i1,
+            &dir,
+        )
+        .expect("phantom"),
+    );
+    let mut panto = Device::new(
+        sim_device(
+            Pantograph::default(),
+            pantograph_info(&d2.name, dep.rate_hz),
+            PANTOGRAPH_GUESS,
+            &dep,
+            d2,
+            i2,
+            &dir,
+        )
+        .expect("pantograph"),
+    );
+    let mut plant = Plant::new(PlantConfig::for_plant(&dep.plants[0]).expect("plant"));
+    let delay = |d: &str| dep.link_delay_ms(d).round() as usize;
+    let (t1, t2) = (delay("t1"), delay("t2"));
+    let dt = 1.0 / dep.rate_hz;
+    let mut to_robot: VecDeque<TaskPacket> = VecDeque::new();
+    let mut to_op: VecDeque<TaskPacket> = VecDeque::new();
+    let mut oi = OperatorIn::default();
+    let mut oo = OperatorOut::default();
+    let mut ro = RobotOut::default();
+    let mut out = Outcome::default();
+    let n = (seconds / dt).round() as usize;
+    let every = (trace_s / dt).round() as usize;
+    for k in 0..n {
+        let t = k as f64 * dt;
+        oi.t_s = t;
+        oi.dt_s = dt;
+        phantom.read(dt, &mut oi.devices[0]);
+        panto.read(dt, &mut oi.devices[1]);
+        oi.robot_fresh = false;
+        if to_op.len() > t2 {
+            oi.robot = to_op.pop_front().expect("queued");
+            oi.robot_fresh = true;
+        }
+        let f_meas = plant.ft.measure(&plant.f_ee);
+        let mut ri = RobotIn {
+            t_s: t,
+            dt_s: dt,
+            q_re: [0.0; 10],
+            v_re: [0.0; 11],
+            f_ee: [f_meas.x, f_meas.y, f_meas.z],
+            plant_fresh: true,
+            operator: TaskPacket::zeroed(),
+            operator_fresh: false,
+        };
+        ri.q_re.copy_from_slice(plant.q.as_slice());
+        ri.v_re.copy_from_slice(plant.v.as_slice());
+        if to_robot.len() > t1 {
+            ri.operator = to_robot.pop_front().expect("queued");
+            ri.operator_fresh = true;
+        }
+        if k == 0 {
+            op.activate(&oi);
+            rob.activate(&ri);
+        }
+        let held =
+            fault.is_some_and(|f| t >= f.at_s - 0.5 * dt && t < f.at_s + f.hold_s - 0.5 * dt);
+        let resumed = fault.is_some_and(|f| (t - f.at_s - f.hold_s).abs() < 0.5 * dt);
+        if resumed {
+            if fault.is_some_and(|f| f.restart) {
+                rob = Seed000Robot::new(&gains, ctl.robot_options()).expect("robot");
+            }
+            rob.activate(&ri);
+        }
+        op.step(&oi, &mut oo);
+        to_robot.push_back(oo.packet);
+        if held {
+            // the robot site is silent: the plant holds, the operator site sees no packets
+            let hold = safe_input(&plant, dt);
+            phantom.write(&oo.torque[0]);
+            panto.write(&oo.torque[1]);
+            plant.step(&hold, dt);
+            continue;
+        }
+        rob.step(&ri, &mut ro);
+        to_op.push_back(ro.packet);
+        phantom.write(&oo.torque[0]);
+        panto.write(&oo.torque[1]);
+        let mut input = PlantInput::default();
+        for ((t, &tau), m) in input
+            .arm_torque
+            .iter_mut()
+            .zip(&ro.arm_torque)
+            .zip(GEN3_EFFORT_LIMITS)
+        {
+            *t = tau.clamp(-m, m);
+        }
+        for i in 0..4 {
+            input.wheel_speed[i] = ro.wheel_velocity[i].clamp(-20.0, 20.0);
+        }
+        if resumed {
+            let hold = safe_input(&plant, dt);
+            for ((t, h), m) in input
+                .arm_torque
+                .iter()
+                .zip(hold.arm_torque)
+                .zip(GEN3_EFFORT_LIMITS)
+            {
+                out.resume_ratio = out.resume_ratio.max((t - h).abs() / m);
+            }
+            eprintln!(
+                "resume: tau {:.2?} hold {:.2?}",
+                input.arm_torque, hold.arm_torque
+            );
+        }
+        plant.step(&input, dt);
+        if !plant.is_finite() {
+            out.diverged_at_s = Some(t);
+            break;
+        }
+        out.door_max_deg = out.door_max_deg.max(plant.door.angle.to_degrees());
+        out.max_f_ee_n = out.max_f_ee_n.max(plant.f_ee.norm());
+        out.grasped |= plant.grasp.grasped;
+        if every > 0 && k % every == 0 {
+            let d = rob.diag;
+            let o = op.diag;
+            eprintln!(
+                "tau fb {:.1?} model {:.1?} scale {:.2}",
+                d.arm_tau_feedback.as_slice(),
+                d.arm_tau_model.as_slice(),
+                d.arm_gain_scale
+            );
+            eprintln!(
+                "t {t:5.1} x1lo {:+.3} {:+.3} {:+.3} | x_ee {:+.3} {:+.3} {:+.3} | x2lo {:+.3} {:+.3} | mp {:+.3} {:+.3} {:+.2} | door {:4.1} f {:5.1} grasp {} coll {} hold {}/{}",
+                o.x1.x, o.x1.y, o.x1.z,
+                plant.x_ee.x, plant.x_ee.y, plant.x_ee.z,
+                o.x2.x, o.x2.y,
+                plant.q[0], plant.q[1], plant.q[2],
+                plant.door.angle.to_degrees(),
+                plant.f_ee.norm(),
+                plant.grasp.grasped as u8,
+                plant.obstacle.collisions,
+                o.holding as u8,
+                d.holding as u8,
+            );
+        }
+    }
+    out.collisions = plant.obstacle.collisions;
+    let (scenario, _) = dep.resolved_scenario(&dir).expect("scenario");
+    out.success_deg = scenario
+        .get("success_door_angle_deg")
+        .and_then(|v| v.as_float())
+        .expect("scenario.success_door_angle_deg");
+    out
+}
+
+fn check(r: &Outcome) {
+    eprintln!("{r:?}");
+    assert_eq!(r.diverged_at_s, None);
+    assert!(r.grasped, "{r:?}");
+    assert_eq!(r.collisions, 0, "{r:?}");
+    assert!(r.door_max_deg > r.success_deg, "{r:?}");
+}
+
+/// The default deployment (T1 = 50 ms, T2 = 70 ms) opens the door past the scenario's success
+/// angle without an MP–obstacle collision, and the EE grasped the handle.
+#[test]
+fn door_opens_without_collision_with_delay() {
+    check(&run("door-opening-delay.toml", 42.0, 1.0, None));
+}
+
+/// The same without delay (`config/door-opening.toml`).
+#[test]
+fn door_opens_without_collision_without_delay() {
+    check(&run("door-opening.toml", 42.0, 0.0, None));
+}
+
+/// A robot-site re-activation mid-sidestep (what a stale plant sample causes) keeps the task
+/// origin: the MP does not end up offset from the operator's command and the task succeeds.
+#[test]
+fn robot_reactivation_mid_task_keeps_the_origin() {
+    let f = Fault {
+        at_s: 5.0,
+        hold_s: 0.0,
+        restart: false,
+    };
+    check(&run("door-opening-delay.toml", 42.0, 0.0, Some(f)));
+}
+
+/// A stall of the robot site (hold 0.3 s, then re-activation of the same law) and a kill and
+/// restart (a new law) mid-task: the first torque after the hold stays within a quarter of each
+/// joint's limit of the plant's safe hold (what `tests/tests/all/faults.rs` measures across
+/// processes), and the task still succeeds.
+#[test]
+fn robot_stall_and_restart_resume_without_a_torque_jump() {
+    for restart in [false, true] {
+        let f = Fault {
+            at_s: 5.0,
+            hold_s: 0.3,
+            restart,
+        };
+        let r = run("door-opening-delay.toml", 42.0, 0.0, Some(f));
+        eprintln!("restart {restart}: {r:?}");
+        assert!(r.resume_ratio <= 0.25, "restart {restart}: {r:?}");
+        check(&r);
+    }
+}

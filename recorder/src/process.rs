@@ -1,0 +1,240 @@
+//! `tandem-record`'s hooks of the process skeleton ([`tandem_runtime::process`]): records every
+//! channel of a deployment to MCAP until SIGTERM/SIGINT. No service thread; on the stepped
+//! clock it runs last in each tick ([`Phase::Record`]), so it reads every sample of the tick.
+
+use crate::tap::{open_all, Backpressure, Tap, TapCounters};
+use crate::writer::{self, McapSink};
+use crate::{deployment_channels, ChannelSpec, Entry, DEFAULT_QUEUE};
+use clap::Parser;
+use crossbeam::queue::ArrayQueue;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use tandem_ipc::source;
+use tandem_runtime::config::{ClockMode, RtConfig};
+use tandem_runtime::lockstep::Phase;
+use tandem_runtime::ports::Ports;
+use tandem_runtime::process::{Process, Setup};
+use tandem_runtime::rt::RtReport;
+use tandem_runtime::service::Hooks;
+use tandem_runtime::status::StatusReporter;
+use tandem_runtime::ProcessSummary;
+use tandem_runtime::{Cycle, CycleTask, DeploymentConfig, Error, LoopControl, LoopMetrics};
+
+#[derive(Parser)]
+#[command(
+    name = "tandem-record",
+    about = "Record every channel of a tandem deployment to MCAP"
+)]
+pub struct Args {
+    /// Deployment file.
+    #[arg(long)]
+    config: PathBuf,
+    /// MCAP file to write.
+    #[arg(long)]
+    out: PathBuf,
+    /// Stop after this many seconds (default: run until SIGTERM/SIGINT).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Queue capacity between the loop and the writer thread, samples.
+    #[arg(long, default_value_t = DEFAULT_QUEUE)]
+    queue: usize,
+    /// Start a new file every this many seconds (`run.mcap`, `run-001.mcap`, …; default: one
+    /// file).
+    #[arg(long)]
+    split_s: Option<f64>,
+}
+
+/// The recorder's cycle task: drains every tap into the writer's queue.
+pub struct Recorder {
+    taps: Vec<Box<dyn Tap>>,
+    queue: Arc<ArrayQueue<Entry>>,
+    counters: TapCounters,
+    high_water: usize,
+    status: StatusReporter,
+    backpressure: Backpressure,
+}
+
+impl Recorder {
+    fn drain(&mut self, now_ns: u64) -> u64 {
+        let mut n = 0;
+        for t in self.taps.iter_mut() {
+            n += t.drain_into(now_ns, &self.queue, self.backpressure, &mut self.counters);
+        }
+        self.high_water = self.high_water.max(self.queue.len());
+        n
+    }
+}
+
+impl CycleTask for Recorder {
+    fn step(&mut self, c: &Cycle, m: &mut LoopMetrics) -> LoopControl {
+        m.samples_received += self.drain(c.now_ns);
+        LoopControl::Continue
+    }
+    fn housekeeping(&mut self, c: &Cycle, m: &mut LoopMetrics, overruns: u64) -> LoopControl {
+        let e = &mut self.status.record.extra;
+        e[0] = self.queue.len() as f64;
+        e[1] = self.counters.queue_drops.iter().sum::<u64>() as f64;
+        e[2] = self.high_water as f64;
+        self.status.publish(c.now_ns, m, overruns);
+        LoopControl::Continue
+    }
+}
+
+/// A loaded `tandem-record`: the channels to record and, once open, the writer thread.
+pub struct RecorderMain {
+    setup: Setup,
+    args: Args,
+    specs: Vec<ChannelSpec>,
+    stepped: bool,
+    writer: Option<JoinHandle<McapSink>>,
+    done: Arc<AtomicBool>,
+}
+
+impl Process for RecorderMain {
+    type Args = Args;
+    type Task = Recorder;
+    type Reload = ();
+    const BINARY: &'static str = "tandem-record";
+
+    fn load(args: Args) -> Result<Self, Error> {
+        let dep = DeploymentConfig::load(&args.config)?;
+        if args.queue == 0 {
+            return Err(format!("--queue = {}: at least 1", args.queue).into());
+        }
+        let specs = deployment_channels(&dep)?;
+        let stepped = dep.clock_mode()? == ClockMode::Stepped;
+        Ok(Self {
+            setup: Setup {
+                name: "tandem-record".into(),
+                dep,
+                config: args.config.clone(),
+                duration_s: args.duration,
+                phase: Phase::Record,
+            },
+            args,
+            specs,
+            stepped,
+            writer: None,
+            done: Arc::new(AtomicBool::new(false)),
+        })
+    }
+
+    fn setup(&self) -> &Setup {
+        &self.setup
+    }
+
+    /// No service thread: nothing to notify, nothing to reload.
+    fn hooks(&self) -> Option<Hooks<Recorder, ()>> {
+        None
+    }
+
+    fn open(&mut self, ports: &Ports) -> Result<Recorder, Error> {
+        let (args, dep) = (&self.args, &self.setup.dep);
+        let taps = open_all(ports, &self.specs)?;
+        let text = std::fs::read_to_string(&args.config)
+            .map_err(|e| format!("{}: {e}", args.config.display()))?;
+        let dir = args
+            .config
+            .parent()
+            .and_then(|d| std::fs::canonicalize(d).ok())
+            .unwrap_or_default();
+        let meta = BTreeMap::from([
+            ("toml".to_owned(), text),
+            ("dir".to_owned(), dir.display().to_string()),
+            ("name".to_owned(), dep.name.clone()),
+            ("rate_hz".to_owned(), dep.rate_hz.to_string()),
+        ]);
+        if let Some(parent) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
+        }
+        if let Some(s) = args.split_s.filter(|s| !(s.is_finite() && *s >= 1.0)) {
+            return Err(format!("--split-s = {s}: at least 1 s").into());
+        }
+        let sink = McapSink::create(&args.out, &self.specs, &meta, args.split_s)?;
+        let queue = Arc::new(ArrayQueue::new(args.queue));
+        self.writer = Some(writer::spawn(
+            sink,
+            Arc::clone(&queue),
+            Arc::clone(&self.done),
+        )?);
+        let n = self.specs.len();
+        let mut rec = Recorder {
+            taps,
+            queue,
+            counters: TapCounters {
+                received: vec![0; n],
+                queue_drops: vec![0; n],
+            },
+            high_water: 0,
+            status: StatusReporter::open(ports, "tandem-record", source::RECORDER)?,
+            backpressure: if self.stepped {
+                Backpressure::Wait
+            } else {
+                Backpressure::Drop
+            },
+        };
+        rec.status.record.lifecycle = tandem_ipc::lifecycle::ACTIVE;
+        Ok(rec)
+    }
+
+    /// Below the controllers, and no memory locking: the queue is large and the writer grows.
+    fn rt_config(&self) -> RtConfig {
+        let mut rt_cfg = self.setup.dep.rt.clone();
+        rt_cfg.priority = rt_cfg.priority.saturating_sub(10).max(1);
+        rt_cfg.lock_memory = false;
+        rt_cfg
+    }
+
+    fn running(&self, _: &Recorder, rt_report: &RtReport) {
+        let channels = self.specs.len();
+        tracing::info!(out = %self.args.out.display(), channels, ?rt_report, "recording");
+    }
+
+    /// A lockstep failure still closes the file.
+    fn finish(
+        mut self,
+        mut rec: Recorder,
+        ran: Result<ProcessSummary, Error>,
+    ) -> Result<(), Error> {
+        let writer = self
+            .writer
+            .take()
+            .ok_or("the writer runs once the recorder is open")?;
+        let mut summary = match ran {
+            Ok(s) => s,
+            Err(e) => {
+                self.done.store(true, Ordering::Release);
+                if let Ok(sink) = writer.join() {
+                    let _ = sink.finish(&rec.counters.received, &rec.counters.queue_drops);
+                }
+                return Err(e);
+            }
+        };
+        // what arrived between the last cycle and the stop (stepped: nothing runs after the last
+        // tick)
+        if !self.stepped {
+            let now = tandem_runtime::clock::monotonic_ns();
+            summary.samples_received += rec.drain(now);
+        }
+        self.done.store(true, Ordering::Release);
+        let sink = writer.join().map_err(|_| "the writer thread panicked")?;
+        let files = sink.files().to_vec();
+        let stats = sink.finish(&rec.counters.received, &rec.counters.queue_drops)?;
+        let figures = crate::summary::RecorderSummary::of(
+            &self.args.out,
+            &files,
+            self.args.queue,
+            rec.high_water,
+            stats,
+        );
+        let drops = figures.queue_drops;
+        if drops > 0 {
+            tracing::warn!(drops, "queue overflow: samples were not recorded");
+        }
+        summary.with_kind(figures).print();
+        Ok(())
+    }
+}
