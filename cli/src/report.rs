@@ -20,7 +20,7 @@ use std::fmt::Write;
 use std::path::{Path, PathBuf};
 use tandem_recorder::read::{scan, Contents};
 use tandem_recorder::ChannelStats;
-use tandem_runtime::DeploymentConfig;
+use tandem_runtime::{DeploymentConfig, Error};
 
 /// What a scheme's section reads: the recording and the deployment it was made of.
 pub struct Recording<'a> {
@@ -50,7 +50,7 @@ pub struct Section {
 }
 
 /// Draws a scheme's figures into `rec.out_dir` and computes its table.
-pub type SectionFn = fn(&Recording) -> Result<Section, String>;
+pub type SectionFn = fn(&Recording) -> Result<Section, Error>;
 
 /// The report section of every scheme that has one, by scheme name. Adding a scheme's report:
 /// a file `report/<scheme>.rs` with a [`SectionFn`] and one entry here.
@@ -143,12 +143,12 @@ pub fn configured_delay_ms(dep: &DeploymentConfig, link: &str) -> Option<f64> {
 }
 
 /// The recorded deployment (`tandem.deployment` metadata: `toml`, `dir`).
-fn deployment(rec: &Contents) -> Result<(DeploymentConfig, PathBuf), String> {
+fn deployment(rec: &Contents) -> Result<(DeploymentConfig, PathBuf), Error> {
     let text = rec
         .deployment
         .get("toml")
         .ok_or("no tandem.deployment metadata")?;
-    let dep = DeploymentConfig::from_toml(text).map_err(|e| e.to_string())?;
+    let dep = DeploymentConfig::from_toml(text)?;
     let dir = PathBuf::from(rec.deployment.get("dir").cloned().unwrap_or_default());
     Ok((dep, dir))
 }

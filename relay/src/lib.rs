@@ -11,7 +11,7 @@ pub use impair::{
     capacity_for, link_seed, parse_trace, ConfigError, Corruptible, DelayHistogram, DelayQueue,
     DelaySummary, Delivered, DirectionConfig, Distribution, DropCause, JitterConfig, Link,
     LinkImpairments, LinkStats, LossConfig, ProbabilityConfig, ProfileConfig, PushOutcome,
-    QueueFull, RelayConfig, RelayConfigError, Trace, TraceError, TraceErrorKind,
+    QueueFull, RelayConfig, Trace, TraceError, TraceErrorKind,
 };
 pub mod process;
 pub mod run;

@@ -14,7 +14,7 @@
 //!   reloads. A link whose name is one of the process-level keys (`runtime_changes`, `service`,
 //!   `lockstep`) is keyed `link/<name>` instead.
 
-use crate::impair::{RelayConfig, RelayConfigError};
+use crate::impair::RelayConfig;
 use crate::run::Hop;
 use clap::Parser;
 use std::path::PathBuf;
@@ -104,7 +104,7 @@ impl Relay {
                 None
             };
         }
-        let scoped = |e: crate::ConfigError| RelayConfigError::invalid(i, &name, e).to_string();
+        let scoped = |e: crate::ConfigError| e.in_link(i, &name).to_string();
         c.validate().map_err(scoped)?;
         self.hops[i].link.reconfigure(&c).map_err(scoped)?;
         let msg = format!(
@@ -146,7 +146,7 @@ impl Relay {
                 for (h, old) in self.hops[..k].iter_mut().zip(&self.cfg.links) {
                     let _ = h.link.reconfigure(&old.cfg);
                 }
-                return Err(RelayConfigError::invalid(i, &l.name, e).to_string());
+                return Err(e.in_link(i, &l.name).to_string());
             }
             next.links.push(l.clone());
         }

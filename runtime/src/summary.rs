@@ -220,9 +220,9 @@ impl<E: DeserializeOwned + Default> ProcessSummary<E> {
 /// (the summary types' unit tests assert it equals `s`).
 pub fn round_trip<E: Serialize + DeserializeOwned + Default>(
     s: &ProcessSummary<E>,
-) -> Result<ProcessSummary<E>, String> {
-    let line = s.line().map_err(|e| e.to_string())?;
-    ProcessSummary::parse_line(&line).ok_or_else(|| format!("does not parse back: {line}"))
+) -> Result<ProcessSummary<E>, crate::Error> {
+    let line = s.line()?;
+    ProcessSummary::parse_line(&line).ok_or_else(|| format!("does not parse back: {line}").into())
 }
 
 #[cfg(test)]

@@ -28,7 +28,7 @@ use std::fmt::Write;
 use tandem_daemon::config::ControllerConfig;
 use tandem_daemon::laws::trajectory::{desired_ee, desired_mp, Scenario};
 use tandem_recorder::read::{is_topic, scan, Message};
-use tandem_runtime::{DeploymentConfig, SiteConfig};
+use tandem_runtime::{DeploymentConfig, Error, SiteConfig};
 
 /// Speed below which a sample does not enter χ_p / χ_f, m/s.
 pub const CHI_MIN_SPEED: f64 = 0.01;
@@ -513,7 +513,7 @@ fn axis_pair(desired: &Series, actual: &Series, axes: &[&str]) -> Vec<Line> {
 }
 
 /// The seed-000 section of the report.
-pub fn section(rec: &Recording) -> Result<Section, String> {
+pub fn section(rec: &Recording) -> Result<Section, Error> {
     let Some((topics, operator, robot)) = Topics::of(rec.deployment) else {
         return Err("no seed000 robot site in the recorded deployment".into());
     };
@@ -799,7 +799,7 @@ pub fn section(rec: &Recording) -> Result<Section, String> {
     Ok(Section {
         plots,
         text: render(&table),
-        table: serde_json::to_value(&table).map_err(|e| e.to_string())?,
+        table: serde_json::to_value(&table)?,
         notes,
     })
 }

@@ -120,7 +120,7 @@ fn mean(xs: impl Iterator<Item = f64>) -> f64 {
 }
 
 /// The seed-001 section of the report (the [`super::SectionFn`] registered for `seed001`).
-pub fn section(rec: &super::Recording) -> Result<super::Section, String> {
+pub fn section(rec: &super::Recording) -> Result<super::Section, tandem_runtime::Error> {
     let dep: toml::Table = rec
         .contents
         .deployment
@@ -133,7 +133,7 @@ pub fn section(rec: &super::Recording) -> Result<super::Section, String> {
         plots: r.plots.clone(),
         text: render(&r),
         notes: r.notes.clone(),
-        table: serde_json::to_value(&r).map_err(|e| e.to_string())?,
+        table: serde_json::to_value(&r)?,
     })
 }
 

@@ -93,14 +93,14 @@ fn konst(s: &Series, y: f64, label: &str, k: usize) -> Line {
 }
 
 /// The seed-003 section of the report (the [`super::SectionFn`] registered for `seed003`).
-pub fn section(rec: &Recording) -> Result<Section, String> {
+pub fn section(rec: &Recording) -> Result<Section, tandem_runtime::Error> {
     let r = section_of(rec.bytes, rec.deployment, rec.out_dir)?
         .ok_or("no dual-arm plant in the recorded deployment")?;
     Ok(Section {
         plots: r.plots.clone(),
         text: render(&r),
         notes: r.notes.clone(),
-        table: serde_json::to_value(&r).map_err(|e| e.to_string())?,
+        table: serde_json::to_value(&r)?,
     })
 }
 

@@ -12,6 +12,7 @@ pub mod seed003;
 
 use crate::gains::Gains;
 use tandem_ipc::{TaskPacket, MAX_JOINTS};
+use tandem_runtime::Error;
 
 /// A local device's measurement for one cycle.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -116,7 +117,7 @@ pub trait OperatorController {
     /// Takes new gains between two cycles (SIGHUP) without a torque jump: filter, integrator and
     /// estimator states are kept, the next cycle computes from the current state with the new
     /// gains. Everything is validated before anything changes; `Err` keeps the old gains.
-    fn reload(&mut self, _gains: &Gains) -> Result<(), String> {
+    fn reload(&mut self, _gains: &Gains) -> Result<(), Error> {
         Err(NO_RELOAD.into())
     }
 }
@@ -126,7 +127,7 @@ pub trait RobotController {
     fn activate(&mut self, input: &RobotIn);
     fn step(&mut self, input: &RobotIn, out: &mut RobotOut);
     /// As [`OperatorController::reload`].
-    fn reload(&mut self, _gains: &Gains) -> Result<(), String> {
+    fn reload(&mut self, _gains: &Gains) -> Result<(), Error> {
         Err(NO_RELOAD.into())
     }
     /// Whether the site ramps this law's commands in after an activation (`site::RAMP_S`).

@@ -5,6 +5,7 @@ use super::teleop_roles::{OperatorRole, RobotRole, OPERATOR, ROBOT};
 use super::{ReportSpec, RoleController, RoleSpec, Scheme, SiteContext};
 use crate::controller::joint_pd::{JointPdOperator, JointPdRobot};
 use crate::site::io::{SiteIn, SiteOut};
+use tandem_runtime::Error;
 
 /// The joint-PD scheme.
 pub struct JointPd;
@@ -98,7 +99,7 @@ impl Scheme for JointPd {
     fn profiles(&self) -> &'static [&'static str] {
         &[]
     }
-    fn controller(&self, ctx: &SiteContext) -> Result<Box<dyn RoleController>, String> {
+    fn controller(&self, ctx: &SiteContext) -> Result<Box<dyn RoleController>, Error> {
         Ok(match ctx.role.name {
             "operator" => Box::new(OperatorRole::new(JointPdOperator::default())),
             "direct" => Box::new(DirectRole::new(HOME)),

@@ -26,7 +26,7 @@ use crate::gains::Gains;
 use crate::site::io::{SiteIn, SiteOut};
 use std::path::Path;
 use tandem_runtime::config::ConfigError;
-use tandem_runtime::{DeploymentConfig, SiteConfig};
+use tandem_runtime::{DeploymentConfig, Error, SiteConfig};
 
 /// One device input of a role.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -92,8 +92,8 @@ pub trait RoleController {
     fn step(&mut self, input: &SiteIn, out: &mut SiteOut);
     /// Takes new gains between two cycles (SIGHUP) without a torque jump: everything is validated
     /// before anything changes; `Err` keeps the old gains.
-    fn reload(&mut self, _gains: &Gains) -> Result<(), String> {
-        Err(NO_RELOAD.into())
+    fn reload(&mut self, _gains: &Gains) -> Result<(), Error> {
+        Err(Error::msg(NO_RELOAD))
     }
     /// Whether the site ramps this controller's commands in after an activation. A law whose
     /// activation is bumpless by itself says no (scaling an arm's torques from 0 also removes
@@ -122,10 +122,10 @@ pub trait Scheme: Sync {
     /// The gain profiles embedded in `tandemd` (a profile may also be a path to a TOML file).
     fn profiles(&self) -> &'static [&'static str];
     /// Builds the controller of one site.
-    fn controller(&self, ctx: &SiteContext) -> Result<Box<dyn RoleController>, String>;
+    fn controller(&self, ctx: &SiteContext) -> Result<Box<dyn RoleController>, Error>;
     /// Scheme-specific checks of a site's configuration `tandem check` runs before anything
     /// starts (the same the controller's construction does, without opening anything).
-    fn check(&self, _ctx: &SiteContext) -> Result<(), String> {
+    fn check(&self, _ctx: &SiteContext) -> Result<(), Error> {
         Ok(())
     }
     /// Whether the scheme has a stability analysis `tandem check` runs on its gains.
@@ -372,8 +372,8 @@ pub fn check_site(
     ctl: &ControllerConfig,
     gains: &Gains,
     dir: &Path,
-) -> Result<(), String> {
-    let (scheme, role) = site_role(dep, site).map_err(|e| e.to_string())?;
+) -> Result<(), Error> {
+    let (scheme, role) = site_role(dep, site)?;
     let ctx = SiteContext {
         dep,
         site,
@@ -392,8 +392,8 @@ pub fn build_controller(
     ctl: &ControllerConfig,
     gains: &Gains,
     dir: &Path,
-) -> Result<Built, String> {
-    let (scheme, role) = site_role(dep, site).map_err(|e| e.to_string())?;
+) -> Result<Built, Error> {
+    let (scheme, role) = site_role(dep, site)?;
     let ctx = SiteContext {
         dep,
         site,

@@ -7,6 +7,7 @@ use super::teleop_roles::{OperatorRole, RobotRole, OPERATOR, ROBOT};
 use super::{ReportSpec, RoleController, RoleSpec, Scheme, SiteContext};
 use crate::config::TaskFrames;
 use crate::controller::seed000::{Seed000Operator, Seed000Robot};
+use tandem_runtime::Error;
 
 /// The seed-000 scheme.
 pub struct Seed000;
@@ -26,11 +27,10 @@ impl Scheme for Seed000 {
     fn profiles(&self) -> &'static [&'static str] {
         crate::gains::PROFILES
     }
-    fn controller(&self, ctx: &SiteContext) -> Result<Box<dyn RoleController>, String> {
+    fn controller(&self, ctx: &SiteContext) -> Result<Box<dyn RoleController>, Error> {
         match ctx.role.name {
             "operator" => {
-                let frames =
-                    TaskFrames::from_deployment(ctx.dep, ctx.dir).map_err(|e| e.to_string())?;
+                let frames = TaskFrames::from_deployment(ctx.dep, ctx.dir)?;
                 let c = Seed000Operator::new(ctx.gains)?.with_frames(frames);
                 Ok(Box::new(OperatorRole::new(c)))
             }

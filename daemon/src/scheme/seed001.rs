@@ -205,7 +205,10 @@ impl Scheme for Seed001 {
     fn profiles(&self) -> &'static [&'static str] {
         &[]
     }
-    fn controller(&self, ctx: &SiteContext) -> Result<Box<dyn RoleController>, String> {
+    fn controller(
+        &self,
+        ctx: &SiteContext,
+    ) -> Result<Box<dyn RoleController>, tandem_runtime::Error> {
         if ctx.role.name == OPERATOR.name {
             return Ok(Box::new(RehabOperator::default()));
         }

@@ -242,10 +242,14 @@ impl Scheme for Seed003 {
     fn profiles(&self) -> &'static [&'static str] {
         PROFILES
     }
-    fn check(&self, ctx: &SiteContext) -> Result<(), String> {
-        Seed003Setup::from_context(ctx).map(|_| ())
+    fn check(&self, ctx: &SiteContext) -> Result<(), tandem_runtime::Error> {
+        Seed003Setup::from_context(ctx)?;
+        Ok(())
     }
-    fn controller(&self, ctx: &SiteContext) -> Result<Box<dyn RoleController>, String> {
+    fn controller(
+        &self,
+        ctx: &SiteContext,
+    ) -> Result<Box<dyn RoleController>, tandem_runtime::Error> {
         let s = Seed003Setup::from_context(ctx)?;
         let tele = crate::controller::seed003::telemetry::open(ctx)?;
         Ok(Box::new(Seed003Robot::new(s.law(), tele)))

@@ -10,6 +10,7 @@ use crate::controller::{
 use crate::gains::Gains;
 use crate::site::io::{SiteIn, SiteOut};
 use tandem_ipc::command_mode;
+use tandem_runtime::Error;
 
 /// Where the WMM's state and command keep their parts (the plant's `JointState`).
 mod layout {
@@ -127,7 +128,7 @@ impl<C: OperatorController> RoleController for OperatorRole<C> {
         }
         out.links[0] = self.out.packet;
     }
-    fn reload(&mut self, gains: &Gains) -> Result<(), String> {
+    fn reload(&mut self, gains: &Gains) -> Result<(), Error> {
         self.controller.reload(gains)
     }
 }
@@ -190,7 +191,7 @@ impl<C: RobotController> RoleController for RobotRole<C> {
         o.torque[layout::STATE_ARM].copy_from_slice(&self.out.arm_torque);
         out.links[0] = self.out.packet;
     }
-    fn reload(&mut self, gains: &Gains) -> Result<(), String> {
+    fn reload(&mut self, gains: &Gains) -> Result<(), Error> {
         self.controller.reload(gains)
     }
     fn ramp_in(&self) -> bool {

@@ -129,7 +129,7 @@ fn operator_reload_keeps_state_and_bounds_the_torque_change() {
     assert!(c.reload(&bad).is_err());
     let mut ups = gains.clone();
     ups.primary.as_mut().unwrap().upsilon_s_per_kg = AxisGain::Scalar(0.02);
-    assert!(c.reload(&ups).unwrap_err().contains("upsilon"));
+    assert!(c.reload(&ups).unwrap_err().to_string().contains("upsilon"));
     assert_eq!(torques(&mut c), reference);
 }
 

@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use super::trace::TraceError;
+use tandem_runtime::FieldError;
 
 /// Largest delay (base + jitter) a link accepts, ms.
 pub const MAX_DELAY_MS: f64 = 10_000.0;
@@ -220,7 +221,7 @@ pub enum ConfigError {
     /// A field's value is outside what is allowed.
     Invalid {
         /// Config path the field is inside, empty if none (the relay names the link around it,
-        /// see [`RelayConfigError`]).
+        /// see [`ConfigError::in_link`]).
         scope: &'static str,
         /// Field path inside the hop's impairments (`jitter.correlation`).
         field: &'static str,
@@ -590,97 +591,51 @@ pub fn link_seed(seed: u64, name: &str) -> u64 {
     splitmix64(seed ^ link_salt(name))
 }
 
-/// Why the relay's part of a deployment was refused. Every variant names where: the `[relay]`
-/// table, or the link (its name, and its index for [`RelayConfigError::field`]) and the field.
-#[derive(Debug, Clone, PartialEq)]
-pub enum RelayConfigError {
-    /// The deployment file itself was refused (only from [`RelayConfig::from_toml_str`]).
-    Deployment(tandem_runtime::config::ConfigError),
-    /// The `[relay]` table could not be read (e.g. an unknown field).
-    Settings {
-        /// What the TOML reader said.
-        message: String,
-    },
-    /// A link's impairments could not be read (unknown field, wrong type).
-    Parse {
-        /// Index of the link in the file.
-        index: usize,
-        /// Name of the link.
-        link: String,
-        /// The top-level key of the entry that was refused, when it could be found.
-        key: Option<String>,
-        /// What the TOML reader said.
-        message: String,
-    },
-    /// A link's impairments are out of range, or its link could not be built.
-    Invalid {
-        /// Index of the link in the file.
-        index: usize,
-        /// Name of the link.
-        link: String,
-        /// The refused field, value and what is allowed.
-        error: Box<ConfigError>,
-    },
-}
-
-impl RelayConfigError {
-    /// A link's [`ConfigError`], scoped to the link.
-    pub fn invalid(index: usize, link: &str, error: ConfigError) -> Self {
-        RelayConfigError::Invalid {
-            index,
-            link: link.to_owned(),
-            error: Box::new(error),
-        }
-    }
-
-    /// Dotted path of the refused field: `link[0].jitter.ms`, `link[1].jitter` (an unknown key
-    /// inside the table), `relay`, or the deployment error's own field.
-    pub fn field(&self) -> String {
+impl ConfigError {
+    /// The error as a [`FieldError`] of link `index` (file order) named `link`: the path is
+    /// `link[index].<field>`, the link's name ends what is allowed. Allocates: for set-up and
+    /// reload paths, not for cycles.
+    pub fn in_link(&self, index: usize, link: &str) -> FieldError {
+        let scope = format!("link[{index}]");
+        let path = |field: &str| Scoped(&scope, field).to_string();
+        let named = |allowed: String| format!("{allowed} (link {link:?})");
         match self {
-            RelayConfigError::Deployment(e) => e.path.clone(),
-            RelayConfigError::Settings { .. } => "relay".into(),
-            RelayConfigError::Parse { index, key, .. } => match key {
-                Some(k) => format!("link[{index}].{k}"),
-                None => format!("link[{index}]"),
-            },
-            RelayConfigError::Invalid { index, error, .. } => {
-                format!("link[{index}].{}", error.field())
-            }
+            ConfigError::Invalid {
+                field,
+                value,
+                allowed,
+                ..
+            } => FieldError::new(path(field), value.to_string(), named((*allowed).to_owned())),
+            ConfigError::Capacity {
+                needed_ms,
+                capacity_ms,
+                needed_slots,
+                capacity_slots,
+                ..
+            } => FieldError::new(
+                path("max_delay_ms"),
+                format!("{needed_ms} ms ({needed_slots} queue slots)"),
+                named(format!(
+                    "at most {capacity_ms} ms ({capacity_slots} slots), what the link was built \
+                     for; capacity limit — restart the relay with a larger max_delay_ms"
+                )),
+            ),
+            ConfigError::TraceNotLoaded { .. } => FieldError::without_value(
+                path("profile.path"),
+                named(
+                    "the trace loaded when the link was built: trace files are read at \
+                     construction only"
+                        .to_owned(),
+                ),
+            ),
+            ConfigError::Trace {
+                path: file, error, ..
+            } => FieldError::new(
+                path("profile.path"),
+                format!("{:?}", file.display().to_string()),
+                named(format!("a readable delay trace ({error})")),
+            ),
         }
-    }
-
-    /// Name of the link the error is about, if it is about one.
-    pub fn link_name(&self) -> Option<&str> {
-        match self {
-            RelayConfigError::Parse { link, .. } | RelayConfigError::Invalid { link, .. } => {
-                Some(link)
-            }
-            _ => None,
-        }
-    }
-}
-
-impl fmt::Display for RelayConfigError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            RelayConfigError::Deployment(e) => write!(f, "{e}"),
-            RelayConfigError::Settings { message } => write!(f, "relay: {message}"),
-            RelayConfigError::Parse {
-                link, key, message, ..
-            } => match key {
-                Some(k) => write!(f, "link {link}: {k}: {message}"),
-                None => write!(f, "link {link}: {message}"),
-            },
-            RelayConfigError::Invalid { link, error, .. } => write!(f, "link {link}: {error}"),
-        }
-    }
-}
-
-impl std::error::Error for RelayConfigError {}
-
-impl From<RelayConfigError> for tandem_runtime::Error {
-    fn from(e: RelayConfigError) -> Self {
-        Self::new(e)
     }
 }
 
@@ -691,19 +646,18 @@ fn parse_link(
     index: usize,
     name: &str,
     params: &toml::Table,
-) -> Result<DirectionConfig, RelayConfigError> {
+) -> Result<DirectionConfig, FieldError> {
     let parse = |t: &toml::Table| toml::Value::Table(t.clone()).try_into::<DirectionConfig>();
     parse(params).map_err(|e| {
         let key = params.iter().find_map(|(k, v)| {
             let one: toml::Table = [(k.clone(), v.clone())].into_iter().collect();
             parse(&one).is_err().then(|| k.clone())
         });
-        RelayConfigError::Parse {
-            index,
-            link: name.to_owned(),
-            key,
-            message: e.message().trim().to_owned(),
-        }
+        let path = match key {
+            Some(k) => format!("link[{index}].{k}"),
+            None => format!("link[{index}]"),
+        };
+        FieldError::without_value(path, format!("{} (link {name:?})", e.message().trim()))
     })
 }
 
@@ -712,16 +666,14 @@ impl RelayConfig {
     /// `[[link]]` (in file order), each link's impairments read with unknown fields refused and
     /// validated. Errors name the link and the field. Relative trace paths are kept as written
     /// (see [`RelayConfig::resolve_paths`]).
-    pub fn from_deployment(
-        dep: &tandem_runtime::DeploymentConfig,
-    ) -> Result<Self, RelayConfigError> {
+    pub fn from_deployment(dep: &tandem_runtime::DeploymentConfig) -> Result<Self, FieldError> {
         let settings: RelaySettings = if dep.relay.is_empty() {
             RelaySettings::default()
         } else {
             toml::Value::Table(dep.relay.clone())
                 .try_into()
-                .map_err(|e: toml::de::Error| RelayConfigError::Settings {
-                    message: e.message().trim().to_owned(),
+                .map_err(|e: toml::de::Error| {
+                    FieldError::without_value("relay", e.message().trim())
                 })?
         };
         let links = dep
@@ -734,7 +686,7 @@ impl RelayConfig {
                     cfg: parse_link(i, &l.name, &l.params)?,
                 })
             })
-            .collect::<Result<Vec<_>, RelayConfigError>>()?;
+            .collect::<Result<Vec<_>, FieldError>>()?;
         let cfg = RelayConfig {
             seed: settings.seed,
             links,
@@ -744,18 +696,15 @@ impl RelayConfig {
     }
 
     /// Parses and validates a whole deployment file's text (see [`Self::from_deployment`]).
-    pub fn from_toml_str(text: &str) -> Result<Self, RelayConfigError> {
-        let dep = tandem_runtime::DeploymentConfig::from_toml(text)
-            .map_err(RelayConfigError::Deployment)?;
+    pub fn from_toml_str(text: &str) -> Result<Self, FieldError> {
+        let dep = tandem_runtime::DeploymentConfig::from_toml(text)?;
         Self::from_deployment(&dep)
     }
 
-    /// Validates every link; errors name the link (`link t1: jitter.ms = …`).
-    pub fn validate(&self) -> Result<(), RelayConfigError> {
+    /// Validates every link; errors name the link and the field (`link[0].jitter.ms = -1: … (link "t1")`).
+    pub fn validate(&self) -> Result<(), FieldError> {
         for (i, l) in self.links.iter().enumerate() {
-            l.cfg
-                .validate()
-                .map_err(|e| RelayConfigError::invalid(i, &l.name, e))?;
+            l.cfg.validate().map_err(|e| e.in_link(i, &l.name))?;
         }
         Ok(())
     }

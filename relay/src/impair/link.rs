@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use super::config::{ConfigError, DirectionConfig, FieldValue, RelayConfig, RelayConfigError};
+use super::config::{ConfigError, DirectionConfig, FieldValue, RelayConfig};
 use super::config::{MAX_DELAY_MS, MAX_INPUT_RATE_HZ};
 use super::jitter::{JitterParams, JitterState};
 use super::loss::LossModel;
@@ -523,7 +523,7 @@ impl<T: Copy + Corruptible> Link<T> {
 
 impl RelayConfig {
     /// Builds the link of hop `index` (file order) with its derived seed (see
-    /// [`RelayConfig::link_seed`]); errors name the link (`link t2: loss.p = …`).
+    /// [`RelayConfig::link_seed`]); errors name the link and the field (`link[1].loss.p = …`).
     ///
     /// # Panics
     /// If `index` is not a link of the configuration.
@@ -531,9 +531,9 @@ impl RelayConfig {
         &self,
         index: usize,
         input_rate_hz: f64,
-    ) -> Result<Link<T>, RelayConfigError> {
+    ) -> Result<Link<T>, tandem_runtime::FieldError> {
         let l = &self.links[index];
         Link::new(&l.cfg, input_rate_hz, self.link_seed(&l.name))
-            .map_err(|e| RelayConfigError::invalid(index, &l.name, e))
+            .map_err(|e| e.in_link(index, &l.name))
     }
 }

@@ -115,9 +115,8 @@ pub mod trace;
 
 pub use config::{
     link_salt, link_seed, ConfigError, DirectionConfig, Distribution, FieldValue, JitterConfig,
-    LinkImpairments, LossConfig, ProbabilityConfig, ProfileConfig, RelayConfig, RelayConfigError,
-    RelaySettings, DEFAULT_MAX_DELAY_MS, MAX_DELAY_MS, MAX_INPUT_RATE_HZ, MAX_RATE_LIMIT_MS,
-    T1_SALT, T2_SALT,
+    LinkImpairments, LossConfig, ProbabilityConfig, ProfileConfig, RelayConfig, RelaySettings,
+    DEFAULT_MAX_DELAY_MS, MAX_DELAY_MS, MAX_INPUT_RATE_HZ, MAX_RATE_LIMIT_MS, T1_SALT, T2_SALT,
 };
 pub use link::{Corruptible, Delivered, DropCause, Link, PushOutcome};
 pub use queue::{capacity_for, DelayQueue, Entry, QueueFull};

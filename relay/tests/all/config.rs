@@ -222,42 +222,42 @@ fn a_bad_impairment_names_the_link_and_the_field() {
         (
             "jitter = { ms = 5.0, correlation = 1.5 }",
             "link[1].jitter.correlation",
-            "link bc: jitter.correlation = 1.5 is not allowed",
+            "link[1].jitter.correlation = 1.5: ",
         ),
         (
             "delay_ms = -3.0",
             "link[1].delay_ms",
-            "link bc: delay_ms = -3",
+            "link[1].delay_ms = -3: ",
         ),
         (
             "delai_ms = 3.0",
             "link[1].delai_ms",
-            "link bc: delai_ms: unknown field",
+            "link[1].delai_ms: unknown field",
         ),
         (
             "jitter = { ms = 1.0, corelation = 0.5 }",
             "link[1].jitter",
-            "link bc: jitter: unknown field `corelation`",
+            "link[1].jitter: unknown field `corelation`",
         ),
         (
             "loss = { model = \"gilbert\", p = 0.1 }",
             "link[1].loss",
-            "link bc: loss: unknown variant `gilbert`",
+            "link[1].loss: unknown variant `gilbert`",
         ),
         (
             "delay_ms = \"5\"",
             "link[1].delay_ms",
-            "link bc: delay_ms: invalid type",
+            "link[1].delay_ms: invalid type",
         ),
     ] {
         let e = RelayConfig::from_toml_str(&link(extra)).unwrap_err();
-        assert_eq!(e.field(), field, "{e}");
-        assert_eq!(e.link_name(), Some("bc"), "{e}");
+        assert_eq!(e.path, field, "{e}");
+        assert!(e.to_string().ends_with("(link \"bc\")"), "{e}");
         assert!(e.to_string().starts_with(text), "{e}");
     }
     // the [relay] table itself
     let e = RelayConfig::from_toml_str(&link("[relay]\nsed = 1")).unwrap_err();
-    assert_eq!(e.field(), "relay", "{e}");
+    assert_eq!(e.path, "relay", "{e}");
     assert!(e.to_string().contains("sed"), "{e}");
 }
 
@@ -365,7 +365,7 @@ fn unknown_fields_are_rejected() {
     ] {
         match RelayConfig::from_toml_str(&legacy(doc)) {
             Ok(_) => panic!("accepted: {doc}"),
-            Err(e) => assert_eq!(e.field(), field, "{doc}: {e}"),
+            Err(e) => assert_eq!(e.path, field, "{doc}: {e}"),
         }
     }
 }
@@ -381,11 +381,12 @@ fn errors_name_field_value_and_allowed() {
     let e = c.validate().unwrap_err();
     let msg = e.to_string();
     assert!(
-        msg.starts_with("link t2: jitter.correlation = 1.5"),
+        msg.starts_with("link[1].jitter.correlation = 1.5: ") && msg.ends_with("(link \"t2\")"),
         "{msg}"
     );
     assert!(msg.contains("[0, 1]"), "{msg}");
-    assert_eq!(e.field(), "link[1].jitter.correlation");
+    assert_eq!(e.path, "link[1].jitter.correlation");
+    assert_eq!(e.value, "1.5");
 
     let mut d = DirectionConfig {
         delay_ms: 10.0,

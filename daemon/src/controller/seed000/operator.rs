@@ -14,6 +14,7 @@ use crate::controller::{DeviceIn, OperatorController, OperatorIn, OperatorOut};
 use crate::gains::Gains;
 use crate::laws::teleop_primary::{Eq60, PointMeasurement, PrimaryOperatorSite};
 use crate::laws::teleop_secondary::{Eq48d, SecondaryOperatorSite};
+use tandem_runtime::Error;
 
 /// Operator-site diagnostics (last cycle).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -158,7 +159,7 @@ impl OperatorController for Seed000Operator {
     /// New gains between cycles: (60)/(48d) and (13)/(19) through their `configure`, which keeps
     /// the filter states and θ̂ (clamped into the new bounds). Υ couples the two sites'
     /// reference motions, so a change of it is refused (restart both sites).
-    fn reload(&mut self, gains: &Gains) -> Result<(), String> {
+    fn reload(&mut self, gains: &Gains) -> Result<(), Error> {
         let g1 = gains.primary_gains()?;
         let g2 = gains.secondary_gains()?;
         if g1.upsilon_s_per_kg != self.primary.gains.upsilon_s_per_kg

@@ -30,6 +30,7 @@ use crate::laws::teleop_secondary::{SecondaryRobotInput, SecondaryRobotSite};
 use crate::laws::teleop_site::TeleopSite;
 use crate::laws::trajectory::{desired_ee, desired_mp, tracking_required_motion, Scenario};
 use crate::laws::Law;
+use tandem_runtime::Error;
 
 /// Robot-site operating mode.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -656,7 +657,7 @@ impl RobotController for Seed000Robot {
     /// New gains between cycles, as [`Seed000Operator`](super::Seed000Operator)'s reload:
     /// (15)/(19) keeps θ̂, the filters of (61)/(49d) and the admittance velocity are kept; Υ1
     /// cannot change.
-    fn reload(&mut self, gains: &Gains) -> Result<(), String> {
+    fn reload(&mut self, gains: &Gains) -> Result<(), Error> {
         let adm = gains.admittance_config()?;
         adm.validate()
             .map_err(|e| format!("profile.admittance: {e}"))?;
