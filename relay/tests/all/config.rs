@@ -421,7 +421,8 @@ fn errors_name_field_value_and_allowed() {
     .build_link::<S>(0, 1000.0)
     .unwrap_err();
     assert!(
-        e.to_string().starts_with("link t1: profile.t1_s = 1"),
+        e.to_string().starts_with("link[0].profile.t1_s = 1: ")
+            && e.to_string().ends_with("(link \"t1\")"),
         "{e}"
     );
 }
