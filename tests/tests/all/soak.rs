@@ -46,7 +46,11 @@ fn sixty_second_soak_with_delay_jitter_loss() {
         let b = p["rss_end_kib"].as_u64().unwrap();
         let bound = p["rss_bound_kib"].as_u64().unwrap();
         assert!(b.saturating_sub(a) <= bound, "{p}");
+        // every watchdog fault came back (start-up waits and requested safe states are counted
+        // apart and are not faults: issue 20's "trips 3, recoveries 0" was those)
+        assert_eq!(p["recoveries"], p["watchdog_trips"], "{p}");
     }
+    assert_eq!(r["recoveries"], r["watchdog_trips"], "{r:#}");
     assert!(r["checkpoints"].as_array().unwrap().len() >= 4, "{r:#}");
     assert_eq!(r["queue_drops"], 0);
     assert!(r["min_recorded_ratio"].as_f64().unwrap() >= 0.99, "{r:#}");
