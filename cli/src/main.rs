@@ -71,8 +71,13 @@ enum Cmd {
         /// Directory for the PNGs (default: <file stem>-report next to the file).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Same as `--format json`.
         #[arg(long)]
         json: bool,
+        /// text (stdout), json (stdout), or html: one self-contained page, `report.html` in the
+        /// output directory, figures inline (its path is printed).
+        #[arg(long, value_enum, default_value_t = ReportFormat::Text)]
+        format: ReportFormat,
     },
     /// Run a deployment for hours with injected delay/jitter/loss and looping operator scripts.
     Soak {
@@ -148,6 +153,14 @@ enum Cmd {
         #[arg(long, default_value = "door-opening-delay")]
         deployment: String,
     },
+}
+
+/// What `tandem report` writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum ReportFormat {
+    Text,
+    Json,
+    Html,
 }
 
 #[derive(Subcommand)]
@@ -274,13 +287,22 @@ fn run(cli: Cli) -> Result<bool, tandem_runtime::Error> {
             file,
             out,
             json: as_json,
+            format,
         } => {
             let dir = out.unwrap_or_else(|| report::default_out_dir(&file));
             let r = report::report_file(&file, &dir)?;
-            if as_json {
-                println!("{}", json(&r)?);
-            } else {
-                print!("{}", report::render(&r));
+            match (as_json, format) {
+                (true, _) | (_, ReportFormat::Json) => println!("{}", json(&r)?),
+                (_, ReportFormat::Text) => print!("{}", report::render(&r)),
+                (_, ReportFormat::Html) => {
+                    let (page, missing) = report::html::render(&r);
+                    let path = dir.join("report.html");
+                    std::fs::write(&path, page).map_err(|e| format!("{}: {e}", path.display()))?;
+                    for m in &missing {
+                        eprintln!("warning: figure not embedded: {m}");
+                    }
+                    println!("{}", path.display());
+                }
             }
             Ok(true)
         }

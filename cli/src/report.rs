@@ -7,6 +7,7 @@
 //! [`SectionFn`] and one entry in [`SECTIONS`]; a scheme without one gets a note naming its
 //! [`ReportSpec`](tandem_daemon::scheme::ReportSpec) table.
 
+pub mod html;
 mod plot;
 mod seed000;
 mod seed001;
