@@ -106,6 +106,20 @@ fn recorded_run_reports_and_exports_every_cycle() {
     assert!(t["mean_h"].as_f64().unwrap() > 0.0, "{t}");
     assert_eq!(t["collisions"], 0, "{t}");
     assert!(t["door_angle_deg"].as_f64().is_some(), "{t}");
+    // the same report as one self-contained HTML page: every figure inline, nothing external
+    let out = tandem(&["report", &f, "--out", &rd, "--format", "html"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let page = std::fs::read_to_string(report_dir.join("report.html")).unwrap();
+    assert_eq!(
+        page.matches("src=\"data:image/png;base64,").count(),
+        plots.len(),
+        "every figure embedded"
+    );
+    assert!(!page.contains("http://") && !page.contains("https://") && !page.contains("<script"));
     // measured delays (recorder receive − sender stamp) within two cycles of the configured
     // 50 / 70 ms: the relay releases on a cycle, the recorder drains on one
     for d in rep["delays"].as_array().unwrap() {
