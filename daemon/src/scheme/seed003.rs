@@ -41,15 +41,9 @@ const ROLES: [RoleSpec; 1] = [ROBOT];
 /// Gain profiles of the scheme.
 pub const PROFILES: &[&str] = &["paper", "stable"];
 
-/// Profile `stable`: the Sec. 5 gains except `L_k` = 0.002 (not 0.2). With the paper's L_k the
-/// kinematic update (49) runs away within a second in this plant (θ̂_k reaches metres while
-/// the 7.8 cm initial tip offset of (72) is being corrected; measured in
-/// `daemon/tests/seed003_closed_loop.rs`); a hundredth of it keeps the loop stable and still
-/// adapts (it lowers the free-space tip error from 2.7 mm with L_k = 0 to 2.0 mm).
-pub const STABLE: AhpfGains = AhpfGains {
-    l_k: 0.002,
-    ..AhpfGains::PAPER
-};
+/// Profile `stable`: [`AhpfGains::STABLE`] (the Sec. 5 gains except `L_k` and `K`; why, with
+/// figures, beside it).
+pub const STABLE: AhpfGains = AhpfGains::STABLE;
 
 /// How often the reachability check samples the trajectory, s.
 const REACH_STEP_S: f64 = 0.01;

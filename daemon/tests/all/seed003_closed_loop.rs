@@ -1,9 +1,9 @@
 //! Seed 003 in one process: the AHPF / CHPF law of `tandemd` on the `dual-arm` plant of
 //! `tandem-plant`, stepped together at 1 kHz (no transport), to measure the law's figures
-//! quickly. The through-the-system run is `tests/tests/seed003.rs`.
+//! quickly. The through-the-system run is `tests/tests/all/seed003.rs`.
 
 use nalgebra::{SVector, Vector3};
-use tandem_daemon::laws::ahpf::control::{Ahpf, AhpfGains, AhpfIn, Variant};
+use tandem_daemon::laws::ahpf::control::{Ahpf, AhpfGains, AhpfIn, Variant, PROJ_MAX, PROJ_MIN};
 use tandem_daemon::laws::ahpf::trajectory::Trajectory;
 use tandem_plant::dual_arm::{DualArmConfig, DualArmPlant, SurfaceKind};
 
@@ -12,33 +12,24 @@ struct Run {
     li_rms: f64,
     lt_rms: f64,
     com_err: f64,
+    /// Largest |τ| the law asked for, N·m (before the plant's limit).
+    tau_max: f64,
+    /// Every estimate stayed within the projection's box.
+    in_box: bool,
 }
 
-fn run(variant: Variant, surface: SurfaceKind, traj: Trajectory, secs: f64) -> Run {
+fn run(
+    gains: AhpfGains,
+    variant: Variant,
+    surface: SurfaceKind,
+    traj: Trajectory,
+    secs: f64,
+) -> Run {
     let cfg = DualArmConfig {
         surface,
         ..Default::default()
     };
     let mut p = DualArmPlant::new(cfg);
-    let mut gains = AhpfGains::PAPER;
-    if let Ok(v) = std::env::var("SEED003_GAINS") {
-        for kv in v.split(',') {
-            let (k, x) = kv.split_once('=').unwrap();
-            let x: f64 = x.parse().unwrap();
-            match k {
-                "l_k" => gains.l_k = x,
-                "l_mdr" => gains.l_mdr = x,
-                "l_jod" => gains.l_jod = x,
-                "l_fi" => gains.l_fi = x,
-                "l_ft" => gains.l_ft = x,
-                "kp" => gains.kp = x,
-                "k" => gains.k = x,
-                "frac" => gains.initial_fraction = x,
-                "tau" => gains.deriv_tau_s = x,
-                _ => panic!("{k}"),
-            }
-        }
-    }
     let mut law = Ahpf::new(
         variant,
         gains,
@@ -47,11 +38,12 @@ fn run(variant: Variant, surface: SurfaceKind, traj: Trajectory, secs: f64) -> R
         surface.surface(),
         &p.model,
     );
+    let k0 = law.theta_k;
     let dt = 1e-3;
     let n = (secs / dt) as usize;
     let tail = (5.0 / dt) as usize;
     let (mut e2, mut li2, mut lt2, mut k) = (0.0, 0.0, 0.0, 0usize);
-    let mut tau = SVector::<f64, 6>::zeros();
+    let (mut tau_max, mut in_box) = (0.0f64, true);
     for step in 0..n {
         let xe = p.model.flange_poses(p.q.as_slice());
         let input = AhpfIn {
@@ -67,25 +59,17 @@ fn run(variant: Variant, surface: SurfaceKind, traj: Trajectory, secs: f64) -> R
             law.activate(&input);
         }
         let o = law.step(&input);
-        if std::env::var("SEED003_DEBUG").is_ok() && step % 250 == 0 {
-            if std::env::var("SEED003_Q").is_ok() {
-                eprintln!(
-                    "q {:.3} {:.3} {:.3} {:.3} {:.3} {:.3}",
-                    p.q[0], p.q[1], p.q[2], p.q[3], p.q[4], p.q[5]
-                );
-            }
-            let (li, lt) = p.lambdas();
-            eprintln!(
-                "{step} err {:.2e} {:.2e} {:.2e} li {li:.2} lt {lt:.2} tau {:.1} {:.1} {:.1} {:.1} {:.1} {:.1} thk {:.3} {:.3} {:.3} com {:.3} {:.3} res {:.1e}",
-                o.tip_error[0], o.tip_error[1], o.tip_error[2], o.tau[0], o.tau[1], o.tau[2], o.tau[3], o.tau[4], o.tau[5],
-                law.theta_k[0], law.theta_k[1], law.theta_k[2], law.com.x_o.x, law.com.x_o.y, p.max_residual
-            );
-        }
         assert!(
             o.tau.iter().all(|x| x.is_finite()),
-            "non-finite torque at {step}"
+            "non-finite torque at step {step}"
         );
-        tau = o.tau.map(|t| t.clamp(-100.0, 100.0));
+        tau_max = tau_max.max(o.tau.amax());
+        in_box &= law
+            .theta_k
+            .iter()
+            .zip(k0.iter())
+            .all(|(t, t0)| (PROJ_MIN * t0..=PROJ_MAX * t0).contains(t));
+        let tau: SVector<f64, 6> = o.tau.map(|t| t.clamp(-100.0, 100.0));
         if step >= n - tail {
             let (li, lt) = p.lambdas();
             e2 += o.tip_error.fixed_rows::<2>(0).norm_squared();
@@ -99,56 +83,77 @@ fn run(variant: Variant, surface: SurfaceKind, traj: Trajectory, secs: f64) -> R
         }
         p.step(&tau, dt);
     }
-    let _ = tau;
     let com = nalgebra::Vector2::new(p.x_o.x, p.x_o.y);
     Run {
         tip_rms_mm: (e2 / k as f64).sqrt() * 1e3,
         li_rms: (li2 / k as f64).sqrt(),
         lt_rms: (lt2 / k as f64).sqrt(),
         com_err: (law.com.x_o - com).norm() / (p.model.r[2].norm()),
+        tau_max,
+        in_box,
     }
 }
 
-fn report(name: &str, surface: SurfaceKind, traj: Trajectory) -> (Run, Run) {
-    let a = run(Variant::Ahpf, surface, traj, 20.0);
-    let c = run(Variant::Chpf, surface, traj, 20.0);
-    for (v, r) in [("AHPF", &a), ("CHPF", &c)] {
-        eprintln!(
-            "{name} {v}: tip {:.3} mm, λ_I {:.3} N, λ_t {:.3} N, COM {:.5}",
-            r.tip_rms_mm, r.li_rms, r.lt_rms, r.com_err
-        );
+fn show(name: &str, v: &str, r: &Run) {
+    eprintln!(
+        "{name} {v}: tip {:.3} mm, λ_I {:.3} N, λ_t {:.3} N, COM {:.5}, |τ|max {:.1} N·m",
+        r.tip_rms_mm, r.li_rms, r.lt_rms, r.com_err, r.tau_max
+    );
+}
+
+/// The acceptance of issue 16 on the shipped profile, every scenario, in process.
+#[test]
+fn ahpf_meets_the_acceptance_in_every_scenario() {
+    for (name, surface, traj) in [
+        ("free", SurfaceKind::Free, Trajectory::Free),
+        ("flat", SurfaceKind::Flat, Trajectory::Flat),
+        ("curved", SurfaceKind::Curved, Trajectory::Curved),
+    ] {
+        let r = run(AhpfGains::STABLE, Variant::Ahpf, surface, traj, 20.0);
+        show(name, "AHPF", &r);
+        assert!(r.tip_rms_mm <= 1.0, "{name}: tip {:.3} mm", r.tip_rms_mm);
+        assert!(r.li_rms <= 1.0, "{name}: λ_I {:.3} N", r.li_rms);
+        assert!(r.lt_rms <= 1.0, "{name}: λ_t {:.3} N", r.lt_rms);
+        assert!(r.com_err <= 0.01, "{name}: COM {:.5}", r.com_err);
     }
-    (a, c)
 }
 
+/// The defect this replaces an `#[ignore]` of: with the paper's gains the raw law (no
+/// supervisor) ran its estimates away and its torque became non-finite 10.6 s into the
+/// free-space run. With the projection of (45)–(49) every torque is finite and θ̂_k stays in
+/// its box, for 60 s (past the 32 s at which this trajectory drives arm 2 through its elbow
+/// singularity, see `tandem_model::dual_arm`).
 #[test]
-fn flat_and_curved() {
-    report("flat", SurfaceKind::Flat, Trajectory::Flat);
-    report("curved", SurfaceKind::Curved, Trajectory::Curved);
-}
-
-// Known failure (issue 16, open): in free space the in-process AHPF run produces a non-finite
-// torque near step 10 600 in this build (through the whole system the helper measured a tip RMS
-// of 1.93 mm, above the 1 mm bound). Kept as the acceptance it must meet; run with --ignored.
-#[test]
-#[ignore = "free-space AHPF does not meet its acceptance yet (issue 16): non-finite torque near 10.6 s"]
 fn ahpf_free_space() {
-    if std::env::var("SEED003_CHPF_FIRST").is_ok() {
-        let c = run(Variant::Chpf, SurfaceKind::Free, Trajectory::Free, 20.0);
-        eprintln!(
-            "free CHPF: tip {:.3} mm, λ_I {:.3} N, COM {:.4}",
-            c.tip_rms_mm, c.li_rms, c.com_err
-        );
+    let r = run(
+        AhpfGains::PAPER,
+        Variant::Ahpf,
+        SurfaceKind::Free,
+        Trajectory::Free,
+        20.0,
+    );
+    show("free (paper)", "AHPF", &r);
+    assert!(r.in_box);
+    assert!(r.tip_rms_mm <= 1.0, "tip {:.3} mm", r.tip_rms_mm);
+    let r = run(
+        AhpfGains::PAPER,
+        Variant::Ahpf,
+        SurfaceKind::Free,
+        Trajectory::Free,
+        60.0,
+    );
+    show("free (paper, 60 s)", "AHPF", &r);
+    assert!(r.in_box);
+}
+
+#[test]
+fn chpf_in_every_scenario() {
+    for (name, surface, traj) in [
+        ("free", SurfaceKind::Free, Trajectory::Free),
+        ("flat", SurfaceKind::Flat, Trajectory::Flat),
+        ("curved", SurfaceKind::Curved, Trajectory::Curved),
+    ] {
+        let r = run(AhpfGains::STABLE, Variant::Chpf, surface, traj, 20.0);
+        show(name, "CHPF", &r);
     }
-    let r = run(Variant::Ahpf, SurfaceKind::Free, Trajectory::Free, 20.0);
-    eprintln!(
-        "free AHPF: tip {:.3} mm, λ_I {:.3} N, COM {:.4}",
-        r.tip_rms_mm, r.li_rms, r.com_err
-    );
-    let c = run(Variant::Chpf, SurfaceKind::Free, Trajectory::Free, 20.0);
-    eprintln!(
-        "free CHPF: tip {:.3} mm, λ_I {:.3} N, COM {:.4}",
-        c.tip_rms_mm, c.li_rms, c.com_err
-    );
-    assert!(r.tip_rms_mm <= 1.0);
 }

@@ -19,6 +19,9 @@
 //! * In (26) the first line writes `λ_FI` and the second `Δλ_FI`; the Lyapunov analysis (62)
 //!   needs `Δλ_FI`, which is used. Likewise `Ĵ_o`, `𝓡̂` (the estimates) wherever (25)–(44) write
 //!   `J_o`, `𝓡`: the true ones are unknown to the controller.
+//! * Every update law (45)–(49) is followed by a projection onto a box around its initial
+//!   estimate ([`project`]): the paper's laws are pure integrators, and without it a loss of
+//!   stability overflowed them to a non-finite torque.
 //! * The contact terms (`β`, the `R_t J_tᵀ` force term, `Y_ft`) are active only where the
 //!   scenario has a surface (`λ_td` = 0 and `J_t` = 0 in free space).
 
@@ -32,6 +35,42 @@ use tandem_model::{DualArm, Planar3, Surface, PLANAR3_PARAMS};
 
 /// Number of dynamic parameters θ_mdr (both arms).
 pub const N_MDR: usize = 2 * PLANAR3_PARAMS;
+
+/// Bounds of the projection of the update laws (45)–(49): each estimate stays within
+/// `[PROJ_MIN, PROJ_MAX] × θ̂(0)`.
+pub const PROJ_MIN: f64 = 0.5;
+pub const PROJ_MAX: f64 = 2.0;
+
+/// The projection that keeps the update laws (45)–(49) in the set of physically meaningful
+/// parameters: componentwise `θ̂ ∈ [PROJ_MIN, PROJ_MAX] × θ̂(0)` (a convex box containing the
+/// truth: the a-priori knowledge is that no link length, inertia or mass is off by more than a
+/// factor 2 from its nominal value; Sec. 5 starts every estimate at 0.8 × the truth).
+/// Projection onto a convex set that contains θ never increases `θ̃ᵀL⁻¹θ̃`, so the Lyapunov
+/// argument (52)–(63) is unchanged (Ioannou & Sun \[38\], Sec. 4.6). A non-finite estimate is
+/// reset to θ̂(0).
+///
+/// Why: the update laws are pure integrators. Once the closed loop loses stability (profile
+/// `paper`'s L_k = 0.2 against the 7.8 cm initial tip error of (72); or an arm driven into its
+/// elbow singularity), (49) drove θ̂_k to 10⁵ m within 10 s, and with it Ĵ_D, the regressors and
+/// (45)–(46) overflowed: θ̂_mdr reached 10²⁴⁸ and the torque became non-finite (10.6 s into the
+/// raw free-space run of `daemon/tests/all/seed003_closed_loop.rs`).
+pub fn project<const N: usize>(theta: &mut SVector<f64, N>, theta0: &SVector<f64, N>) {
+    for (t, t0) in theta.iter_mut().zip(theta0.iter()) {
+        let (a, b) = (PROJ_MIN * t0, PROJ_MAX * t0);
+        *t = if t.is_finite() {
+            t.clamp(a.min(b), a.max(b))
+        } else {
+            *t0
+        };
+    }
+}
+
+/// [`project`] of a scalar estimate.
+fn project_scalar(theta: &mut f64, theta0: f64) {
+    let mut v = SVector::<f64, 1>::new(*theta);
+    project(&mut v, &SVector::<f64, 1>::new(theta0));
+    *theta = v[0];
+}
 
 /// AHPF (adaptive) or CHPF (conventional, no adaptation).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -89,6 +128,33 @@ impl AhpfGains {
         lambda_id: 20.0,
         lambda_td: 15.0,
         deriv_tau_s: 0.005,
+    };
+
+    /// Profile `stable`: the Sec. 5 gains except `L_k` = 0.02 (not 0.2) and `K` = 150 (not 30).
+    /// Why, measured in process (`daemon/tests/all/seed003_closed_loop.rs`, 20 s, RMS of the
+    /// tip position error over the last 5 s, free / flat / curved, with the projection of
+    /// (45)–(49), [`project`]):
+    ///
+    /// | gains | free | flat | curved | λ_I error (max of 3) |
+    /// |---|---|---|---|---|
+    /// | paper (L_k 0.2, K 30) | 0.124 mm | 0.943 mm | 0.637 mm | 0.29 N |
+    /// | L_k 0.002, K 30 (the earlier `stable`) | 1.904 mm | 0.841 mm | 0.969 mm | 0.09 N |
+    /// | L_k 0.02, K 30 | 0.283 mm | 0.870 mm | 0.909 mm | 0.32 N |
+    /// | L_k 0.02, K 150 (`stable`) | 0.134 mm | 0.643 mm | 0.666 mm | 0.33 N |
+    ///
+    /// Error budget of the free-space run (same measure): with every estimate exact and no
+    /// adaptation the law tracks to 0.006 mm (the discretisation and the tracking law itself
+    /// are negligible); with the Sec. 5 start (0.8 × truth) and no adaptation 2.51 mm: the
+    /// error is the kinematic estimate, the desired velocity ẋ_td mapped through a wrong Ĵ_D
+    /// in (26); adapting only the dynamics (45)–(48) does not lower it (2.70 mm), adapting only
+    /// θ̂_k (49) does (1.90 mm with L_k = 0.002, 0.12 mm with 0.2). The paper's gains meet every
+    /// bound once the estimates are projected, but the flat run sits at 94 % of the 1 mm bound;
+    /// a larger task-space gain K (the stiffness of (44) on Δx̂̇ + αx̃) and a tenth of the
+    /// paper's L_k hold all three with a third of margin.
+    pub const STABLE: AhpfGains = AhpfGains {
+        l_k: 0.02,
+        k: 150.0,
+        ..AhpfGains::PAPER
     };
 
     /// Every gain finite and positive (κ, β, the update gains may be 0), naming the field.
@@ -157,6 +223,14 @@ pub struct AhpfOut {
     pub com: Vector2<f64>,
 }
 
+/// The initial estimates θ̂(0) (the centres of [`project`]'s box).
+#[derive(Debug, Clone, Copy)]
+struct Initial {
+    k: SVector<f64, 6>,
+    mdr: SVector<f64, N_MDR>,
+    jod: Vector2<f64>,
+}
+
 /// The controller's state.
 #[derive(Debug, Clone)]
 pub struct Ahpf {
@@ -169,6 +243,8 @@ pub struct Ahpf {
     arms: [Planar3; 2],
     /// θ̂_k: link lengths of both arms.
     pub theta_k: SVector<f64, 6>,
+    /// θ̂(0) of every estimate: what [`project`] is relative to.
+    theta0: Initial,
     pub theta_mdr: SVector<f64, N_MDR>,
     /// θ̂_Jod = (m_o, I_o).
     pub theta_jod: Vector2<f64>,
@@ -227,6 +303,11 @@ impl Ahpf {
             surface,
             arms: truth.arms,
             theta_k,
+            theta0: Initial {
+                k: theta_k,
+                mdr: theta_mdr,
+                jod: Vector2::new(f * truth.object_mass, f * truth.object_inertia),
+            },
             theta_mdr,
             theta_jod: Vector2::new(f * truth.object_mass, f * truth.object_inertia),
             theta_ft: 1.0,
@@ -425,6 +506,12 @@ impl Ahpf {
             }
             let dk = y_k.transpose() * m_tip.transpose() * (xt_err_dot + xt_err * g.alpha) * g.k;
             self.theta_k -= dk * (2.0 * g.l_k * dt);
+            let i = &self.theta0;
+            project(&mut self.theta_k, &i.k);
+            project(&mut self.theta_mdr, &i.mdr);
+            project(&mut self.theta_jod, &i.jod);
+            project_scalar(&mut self.theta_ft, 1.0);
+            project_scalar(&mut self.theta_fi, 1.0);
         }
         if contact {
             self.int_t += d_lt * dt;
