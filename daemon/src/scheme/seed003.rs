@@ -9,12 +9,47 @@
 //! controller = "ahpf"       # or "chpf"
 //! trajectory = "flat"       # free (72) | flat (73) | curved (75); default: the plant's surface
 //! offset_m = [0.0, 0.0, 0.0] # added to the desired tip pose (x, y, θ)
+//! grasp = "vision"          # or "model": grasp points from the law's own kinematics θ̂_k
+//! force_integrals = true    # false: no (23)–(24), force errors act proportionally only
 //! ```
+//!
+//! # AHPF against CHPF: why the paper's "CHPF loses internal-force control" needs its CHPF
+//! The paper's CHPF is "a conventional visual servoing controller without adaptation" and is
+//! not written down. Read as *this* law with every adaptation and the COM estimator off
+//! (`force_integrals = true`, `grasp = "vision"`), it does **not** lose the internal force:
+//! its internal-force error came out 0.02 N against AHPF's 0.03–0.33 N. Two reasons:
+//! * λ_I = 𝓕F_e (13) depends only on the direction of the grasp line, `p₂ − p₁`. A wrong COM
+//!   (r̂ᵢ = rᵢ + δ) or wrong lever lengths (r̂ = 0.8 r) leave it unchanged, and even with the
+//!   grasp points taken from the CHPF's wrong kinematics (`grasp = "model"`, lengths 0.8 ×
+//!   true) the direction error δ enters as 1/cos δ − 1, second order.
+//! * The integral γΔλ_FI of (44) (with κ𝓝𝓕ᵀΔλ_FI in (26)) removes any constant error of the
+//!   torque map `Ĵ_Dᵀ𝓕ᵀ` that the wrong Ĵ_D makes, so the measured and the true λ_I meet 20 N.
+//!
+//! A conventional hybrid position/force scheme feeds the force errors back proportionally: the
+//! integrals (23)–(24) (and with them (25)'s β term, (26)'s κ term and (44)'s γ terms) are
+//! what the paper introduces. Without them (`force_integrals = false`) the figure reproduces.
+//! Measured in process (`daemon/tests/all/seed003_closed_loop.rs`, profile `stable`, 20 s,
+//! RMS over the last 5 s; internal-force / contact-force error, N):
+//!
+//! | scheme | free | flat | curved |
+//! |---|---|---|---|
+//! | AHPF | 0.33 / – | 0.027 / 0.022 | 0.18 / 0.18 |
+//! | CHPF, integrals on, vision grasp | 0.021 / – | 0.016 / 0.044 | 0.020 / 0.081 |
+//! | CHPF, integrals on, model grasp | 0.021 / – | 0.017 / 0.042 | 0.018 / 0.084 |
+//! | CHPF, γ = 0 (integrals still in (25)–(26)) | 2.54 / – | 1.27 / 0.16 | 2.71 / 0.83 |
+//! | CHPF, no integrals, vision grasp | 3.96 / – | 5.02 / 7.39 | 3.86 / 6.56 |
+//! | CHPF, no integrals, model grasp (the configs) | 3.93 / – | 4.95 / 7.49 | 3.84 / 6.50 |
+//!
+//! so CHPF/AHPF of the internal-force error is 12× / 180× / 21× with the configs' CHPF
+//! (`config/dual-arm-*-chpf.toml`: `force_integrals = false`, `grasp = "model"`, the paper's
+//! model uncertainty: nominal lengths 0.8 × true, no COM estimate), and below 1 with the
+//! integrals. The contact-force error of that CHPF (6.5–7.5 N) is the paper's "non-negligible"
+//! one (Sec. 5.2, remark 2).
 //! Gains: profile `paper` (Sec. 5, [`AhpfGains::PAPER`]) and `stable` ([`STABLE`]).
 
 use super::{PlantSlot, ReportSpec, RoleController, RoleSpec, Scheme, SiteContext};
 use crate::controller::seed003::Seed003Robot;
-use crate::laws::ahpf::control::{Ahpf, AhpfGains, Variant};
+use crate::laws::ahpf::control::{Ahpf, AhpfGains, GraspSource, Variant};
 use crate::laws::ahpf::trajectory::Trajectory;
 use nalgebra::{Vector2, Vector3};
 use tandem_model::dual_arm::PAPER_Q0;
@@ -58,6 +93,8 @@ pub struct Seed003Setup {
     pub surface: Surface,
     pub chain: DualArm,
     pub duration_s: f64,
+    pub grasp: GraspSource,
+    pub force_integrals: bool,
 }
 
 fn err(field: &str, value: impl std::fmt::Display, allowed: &str) -> String {
@@ -69,6 +106,14 @@ fn str_key<'a>(t: &'a toml::Table, key: &str, field: &str) -> Result<Option<&'a 
         None => Ok(None),
         Some(toml::Value::String(s)) => Ok(Some(s)),
         Some(v) => Err(err(field, v, "a string")),
+    }
+}
+
+fn bool_key(t: &toml::Table, key: &str, field: &str) -> Result<Option<bool>, String> {
+    match t.get(key) {
+        None => Ok(None),
+        Some(toml::Value::Boolean(b)) => Ok(Some(*b)),
+        Some(v) => Err(err(field, v, "true or false")),
     }
 }
 
@@ -163,6 +208,19 @@ impl Seed003Setup {
             )
         })?;
         let offset = floats::<3>(sc, "offset_m", "scenario.offset_m")?.unwrap_or([0.0; 3]);
+        let grasp = match str_key(sc, "grasp", "scenario.grasp")?.unwrap_or("vision") {
+            "vision" => GraspSource::Vision,
+            "model" => GraspSource::Model,
+            v => {
+                return Err(err(
+                    "scenario.grasp",
+                    format!("{v:?}"),
+                    "\"vision\" or \"model\"",
+                ))
+            }
+        };
+        let force_integrals =
+            bool_key(sc, "force_integrals", "scenario.force_integrals")?.unwrap_or(true);
         let q0 = floats::<6>(&plant.params, "initial_q", &format!("{pfield}.initial_q"))?
             .unwrap_or(PAPER_Q0);
         let p = DualArm::paper();
@@ -177,6 +235,8 @@ impl Seed003Setup {
             surface,
             chain,
             duration_s,
+            grasp,
+            force_integrals,
         };
         s.check_reachable()?;
         Ok(s)
@@ -212,14 +272,17 @@ impl Seed003Setup {
     }
 
     pub fn law(&self) -> Ahpf {
-        Ahpf::new(
+        let mut law = Ahpf::new(
             self.variant,
             self.gains,
             self.trajectory,
             self.offset,
             self.surface,
             &self.chain,
-        )
+        );
+        law.grasp = self.grasp;
+        law.force_integrals = self.force_integrals;
+        law
     }
 }
 

@@ -3,7 +3,9 @@
 //! quickly. The through-the-system run is `tests/tests/all/seed003.rs`.
 
 use nalgebra::{SVector, Vector3};
-use tandem_daemon::laws::ahpf::control::{Ahpf, AhpfGains, AhpfIn, Variant, PROJ_MAX, PROJ_MIN};
+use tandem_daemon::laws::ahpf::control::{
+    Ahpf, AhpfGains, AhpfIn, GraspSource, Variant, PROJ_MAX, PROJ_MIN,
+};
 use tandem_daemon::laws::ahpf::trajectory::Trajectory;
 use tandem_plant::dual_arm::{DualArmConfig, DualArmPlant, SurfaceKind};
 
@@ -38,6 +40,11 @@ fn run(
         surface.surface(),
         &p.model,
     );
+    if variant == Variant::Chpf {
+        // the configs' conventional scheme (scheme::seed003, the CHPF study)
+        law.grasp = GraspSource::Model;
+        law.force_integrals = false;
+    }
     let k0 = law.theta_k;
     let dt = 1e-3;
     let n = (secs / dt) as usize;
@@ -146,14 +153,22 @@ fn ahpf_free_space() {
     assert!(r.in_box);
 }
 
+/// The paper's claim that the conventional scheme loses internal-force control: CHPF as the
+/// configs run it (grasp geometry from its nominal kinematics, force errors proportional
+/// only) against AHPF, internal-force error at least 5× (why it needs that CHPF:
+/// `tandem_daemon::scheme::seed003`).
 #[test]
-fn chpf_in_every_scenario() {
+fn chpf_internal_force_error_is_at_least_five_times_ahpf() {
     for (name, surface, traj) in [
         ("free", SurfaceKind::Free, Trajectory::Free),
         ("flat", SurfaceKind::Flat, Trajectory::Flat),
         ("curved", SurfaceKind::Curved, Trajectory::Curved),
     ] {
-        let r = run(AhpfGains::STABLE, Variant::Chpf, surface, traj, 20.0);
-        show(name, "CHPF", &r);
+        let a = run(AhpfGains::STABLE, Variant::Ahpf, surface, traj, 20.0);
+        let c = run(AhpfGains::STABLE, Variant::Chpf, surface, traj, 20.0);
+        show(name, "CHPF", &c);
+        let ratio = c.li_rms / a.li_rms;
+        eprintln!("{name}: CHPF/AHPF internal-force error {ratio:.1}");
+        assert!(ratio >= 5.0, "{name}: ratio {ratio:.2}");
     }
 }

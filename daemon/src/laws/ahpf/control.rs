@@ -223,6 +223,19 @@ pub struct AhpfOut {
     pub com: Vector2<f64>,
 }
 
+/// Where the controller takes the grasp points `x_e1`, `x_e2` from, for the COM estimate (19),
+/// its grasp matrix `Ĵ_o` and the internal-force direction `𝓕` (13).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum GraspSource {
+    /// The vision system (Assumption 2): the measured flange positions.
+    #[default]
+    Vision,
+    /// The controller's own kinematic model: `x̂_ei = FK_i(q_i; θ̂_k)`. The conventional scheme
+    /// with the paper's model uncertainty: without adaptation its grasp geometry is what its
+    /// nominal (0.8 × true) link lengths say (module `scheme::seed003`, the CHPF study).
+    Model,
+}
+
 /// The initial estimates θ̂(0) (the centres of [`project`]'s box).
 #[derive(Debug, Clone, Copy)]
 struct Initial {
@@ -251,6 +264,12 @@ pub struct Ahpf {
     pub theta_ft: f64,
     pub theta_fi: f64,
     pub com: ComEstimator,
+    /// Source of the grasp points (default: vision).
+    pub grasp: GraspSource,
+    /// Whether the force-error integrals (23)–(24) run (default: yes). Off, the force errors
+    /// act only proportionally, through the Δλ_t, Δλ_I terms of (44): the conventional hybrid
+    /// position/force scheme the paper compares against (`scheme::seed003`, the CHPF study).
+    pub force_integrals: bool,
     /// ∫Δλ_t (23), ∫Δλ_I (24).
     pub int_t: f64,
     pub int_i: f64,
@@ -313,6 +332,8 @@ impl Ahpf {
             theta_ft: 1.0,
             theta_fi: 1.0,
             com: ComEstimator::new(r0, &pts, 0.0),
+            grasp: GraspSource::Vision,
+            force_integrals: true,
             int_t: 0.0,
             int_i: 0.0,
             prev_qr: None,
@@ -324,18 +345,30 @@ impl Ahpf {
         }
     }
 
-    fn points(input: &AhpfIn) -> [Vector2<f64>; 3] {
-        [
-            input.x_e[0].fixed_rows::<2>(0).into_owned(),
-            input.x_e[1].fixed_rows::<2>(0).into_owned(),
-            input.x_t.fixed_rows::<2>(0).into_owned(),
-        ]
+    /// The grasp points and the tip: `x_e1`, `x_e2` per [`GraspSource`], `x_t` from vision.
+    fn points(&self, input: &AhpfIn) -> [Vector2<f64>; 3] {
+        let e = |i: usize| match self.grasp {
+            GraspSource::Vision => input.x_e[i].fixed_rows::<2>(0).into_owned(),
+            GraspSource::Model => {
+                let l = [
+                    self.theta_k[3 * i],
+                    self.theta_k[3 * i + 1],
+                    self.theta_k[3 * i + 2],
+                ];
+                let qi = input.q.fixed_rows::<3>(3 * i).into_owned();
+                self.arms[i]
+                    .fk_with(&qi, &l)
+                    .fixed_rows::<2>(0)
+                    .into_owned()
+            }
+        };
+        [e(0), e(1), input.x_t.fixed_rows::<2>(0).into_owned()]
     }
 
     /// Bumpless start: the COM estimate from the current measurement, derivative filters and
     /// force integrals reset.
     pub fn activate(&mut self, input: &AhpfIn) {
-        let p = Self::points(input);
+        let p = self.points(input);
         self.com.x_o = self.com.com(&p, input.x_t[2]);
         self.prev_qr = None;
         self.prev_xor = None;
@@ -388,7 +421,7 @@ impl Ahpf {
         let adapt = self.variant == Variant::Ahpf;
         let th = input.x_t[2];
         // (19): COM estimate → Ĵ_o, 𝓡̂
-        let pts = Self::points(input);
+        let pts = self.points(input);
         if adapt {
             let cg = ComGains {
                 phi: g.phi,
@@ -414,8 +447,14 @@ impl Ahpf {
         let jd = self.j_d(&input.q);
         let jd_pinv = gaussian_dls(&jd, g.lambda_max, g.eps).unwrap_or_else(SMatrix::zeros);
         // internal force direction (13) from the estimated grasp points, λ_I (12)–(13)
-        let p1 = self.com.x_o + rot(th, &r_hat[0]);
-        let p2 = self.com.x_o + rot(th, &r_hat[1]);
+        // (with GraspSource::Model the modelled grasp points themselves)
+        let (p1, p2) = match self.grasp {
+            GraspSource::Vision => (
+                self.com.x_o + rot(th, &r_hat[0]),
+                self.com.x_o + rot(th, &r_hat[1]),
+            ),
+            GraspSource::Model => (pts[0], pts[1]),
+        };
         let fdir = DualArm::internal_direction(&p1, &p2);
         let lambda_i = internal_force(&fdir, &input.f_e);
         // contact: J_t (7) and λ_t (15)
@@ -513,10 +552,12 @@ impl Ahpf {
             project_scalar(&mut self.theta_ft, 1.0);
             project_scalar(&mut self.theta_fi, 1.0);
         }
-        if contact {
-            self.int_t += d_lt * dt;
+        if self.force_integrals {
+            if contact {
+                self.int_t += d_lt * dt;
+            }
+            self.int_i += d_li * dt;
         }
-        self.int_i += d_li * dt;
         AhpfOut {
             tau,
             x_td: r.x,
