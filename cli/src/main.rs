@@ -73,6 +73,10 @@ enum Cmd {
         out: Option<PathBuf>,
         #[arg(long)]
         json: bool,
+        /// Further recordings to tabulate beside this one (seed 003: AHPF against CHPF per
+        /// scenario); repeatable.
+        #[arg(long)]
+        compare: Vec<PathBuf>,
     },
     /// Run a deployment for hours with injected delay/jitter/loss and looping operator scripts.
     Soak {
@@ -274,9 +278,10 @@ fn run(cli: Cli) -> Result<bool, tandem_runtime::Error> {
             file,
             out,
             json: as_json,
+            compare,
         } => {
             let dir = out.unwrap_or_else(|| report::default_out_dir(&file));
-            let r = report::report_file(&file, &dir)?;
+            let r = report::report_file(&file, &dir, &compare)?;
             if as_json {
                 println!("{}", json(&r)?);
             } else {

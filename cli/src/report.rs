@@ -11,6 +11,7 @@ mod plot;
 mod seed000;
 mod seed001;
 mod seed003;
+mod seed003_compare;
 mod series;
 
 use serde::Serialize;
@@ -33,6 +34,9 @@ pub struct Recording<'a> {
     pub dir: &'a Path,
     /// Where the figures go.
     pub out_dir: &'a Path,
+    /// Other recordings given with `--compare` (a section may tabulate their figures beside
+    /// this one's, e.g. seed 003's AHPF against CHPF; sections that do not compare ignore it).
+    pub compare: &'a [PathBuf],
 }
 
 /// One scheme's part of the report.
@@ -143,7 +147,7 @@ pub fn configured_delay_ms(dep: &DeploymentConfig, link: &str) -> Option<f64> {
 }
 
 /// The recorded deployment (`tandem.deployment` metadata: `toml`, `dir`).
-fn deployment(rec: &Contents) -> Result<(DeploymentConfig, PathBuf), String> {
+pub(crate) fn deployment(rec: &Contents) -> Result<(DeploymentConfig, PathBuf), String> {
     let text = rec
         .deployment
         .get("toml")
@@ -153,8 +157,9 @@ fn deployment(rec: &Contents) -> Result<(DeploymentConfig, PathBuf), String> {
     Ok((dep, dir))
 }
 
-/// Reads the recording `file` and writes its report's PNGs into `out_dir`.
-pub fn report_file(file: &Path, out_dir: &Path) -> Result<Report, String> {
+/// Reads the recording `file` and writes its report's PNGs into `out_dir`; `compare` are
+/// further recordings a section may set beside it ([`Recording::compare`]).
+pub fn report_file(file: &Path, out_dir: &Path, compare: &[PathBuf]) -> Result<Report, String> {
     let bytes = tandem_recorder::read::read_file(file)?;
     std::fs::create_dir_all(out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
     let what = |e: tandem_runtime::Error| format!("{}: {e}", file.display());
@@ -183,6 +188,7 @@ pub fn report_file(file: &Path, out_dir: &Path) -> Result<Report, String> {
                 deployment: &dep,
                 dir: &dir,
                 out_dir,
+                compare,
             };
             for scheme in schemes(&dep) {
                 let Some((_, f)) = SECTIONS.iter().find(|(n, _)| *n == scheme.name()) else {

@@ -52,6 +52,9 @@ pub struct Seed003Report {
     pub plant_torn: bool,
     /// Largest |τ| commanded, N·m (finite by construction of the counters).
     pub tau_max_nm: Option<f64>,
+    /// AHPF against CHPF per scenario: this recording and those given with `--compare`
+    /// (`super::seed003_compare`).
+    pub comparison: Vec<super::seed003_compare::ComparisonRow>,
     pub plots: Vec<String>,
     pub notes: Vec<String>,
 }
@@ -94,11 +97,20 @@ fn konst(s: &Series, y: f64, label: &str, k: usize) -> Line {
 
 /// The seed-003 section of the report (the [`super::SectionFn`] registered for `seed003`).
 pub fn section(rec: &Recording) -> Result<Section, String> {
-    let r = section_of(rec.bytes, rec.deployment, rec.out_dir)?
+    let mut r = section_of(rec.bytes, rec.deployment, rec.out_dir)?
         .ok_or("no dual-arm plant in the recorded deployment")?;
+    let mut notes = Vec::new();
+    r.comparison = super::seed003_compare::table(
+        &r,
+        &rec.deployment.name,
+        rec.compare,
+        rec.out_dir,
+        &mut notes,
+    );
+    r.notes.extend(notes);
     Ok(Section {
         plots: r.plots.clone(),
-        text: render(&r),
+        text: render(&r) + &super::seed003_compare::render(&r.comparison),
         notes: r.notes.clone(),
         table: serde_json::to_value(&r).map_err(|e| e.to_string())?,
     })

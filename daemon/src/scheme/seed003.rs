@@ -11,6 +11,7 @@
 //! offset_m = [0.0, 0.0, 0.0] # added to the desired tip pose (x, y, θ)
 //! grasp = "vision"          # or "model": grasp points from the law's own kinematics θ̂_k
 //! force_integrals = true    # false: no (23)–(24), force errors act proportionally only
+//! theta_reflect_s = 20.0    # optional, not the paper's: θ_td turns back every 20 s (runs > 20 s)
 //! ```
 //!
 //! # AHPF against CHPF: why the paper's "CHPF loses internal-force control" needs its CHPF
@@ -80,6 +81,12 @@ pub const PROFILES: &[&str] = &["paper", "stable"];
 /// figures, beside it).
 pub const STABLE: AhpfGains = AhpfGains::STABLE;
 
+/// Smallest singular value of an arm's Jacobian the desired trajectory may pass through. The
+/// paper's 20-s trajectories keep σ_min ≥ 0.09 (free), 0.145 (flat), 0.14 (curved); run longer,
+/// their monotone θ_td takes arm 2 below 0.05 at 31.6 s, 23.9 s and 21.4 s (and the law loses
+/// the chain there: the free-space run diverges at 32 s).
+pub const SINGULAR_PATH_SIGMA: f64 = 0.05;
+
 /// How often the reachability check samples the trajectory, s.
 const REACH_STEP_S: f64 = 0.01;
 
@@ -95,6 +102,9 @@ pub struct Seed003Setup {
     pub duration_s: f64,
     pub grasp: GraspSource,
     pub force_integrals: bool,
+    pub theta_reflect_s: Option<f64>,
+    /// The start q_D(0) (its elbow signs are the branch the reachability check follows).
+    pub q0: [f64; 6],
 }
 
 fn err(field: &str, value: impl std::fmt::Display, allowed: &str) -> String {
@@ -221,6 +231,19 @@ impl Seed003Setup {
         };
         let force_integrals =
             bool_key(sc, "force_integrals", "scenario.force_integrals")?.unwrap_or(true);
+        let theta_reflect_s = match sc.get("theta_reflect_s") {
+            None => None,
+            Some(v) => match v.as_float().or_else(|| v.as_integer().map(|i| i as f64)) {
+                Some(x) if x.is_finite() && x > 0.0 => Some(x),
+                _ => {
+                    return Err(err(
+                        "scenario.theta_reflect_s",
+                        v,
+                        "a finite number of seconds > 0",
+                    ))
+                }
+            },
+        };
         let q0 = floats::<6>(&plant.params, "initial_q", &format!("{pfield}.initial_q"))?
             .unwrap_or(PAPER_Q0);
         let p = DualArm::paper();
@@ -237,23 +260,34 @@ impl Seed003Setup {
             duration_s,
             grasp,
             force_integrals,
+            theta_reflect_s,
+            q0,
         };
         s.check_reachable()?;
         Ok(s)
     }
 
     /// Every sample of the desired tip pose over the run must put both grasps within reach of
-    /// their arm (the inverse kinematics of each flange pose exists).
+    /// their arm (the inverse kinematics of each flange pose exists, on the start's elbow
+    /// branch) and keep both arms away from singular (σ_min(J_i) ≥ [`SINGULAR_PATH_SIGMA`]).
+    /// The error names `scenario.offset_m` when the path leaves the workspace and `duration_s`
+    /// when it reaches a singularity (the paper's monotone θ_td, past ≈ 20 s; see
+    /// `scenario.theta_reflect_s`).
     pub fn check_reachable(&self) -> Result<(), String> {
         let n = (self.duration_s / REACH_STEP_S).ceil() as usize;
         for k in 0..=n {
             let t = k as f64 * REACH_STEP_S;
-            let x_t = self.trajectory.at(t, &self.offset).x;
+            let x_t = self
+                .trajectory
+                .at_with(t, &self.offset, self.theta_reflect_s)
+                .x;
             let x_o = self.chain.object_from_tip(&x_t);
             for i in 0..2 {
                 let g = self.chain.grasp_pose(&x_o, i);
-                if self.chain.arms[i].ik(&g, 1.0).is_none() {
-                    let b = &self.chain.arms[i].base;
+                let arm = &self.chain.arms[i];
+                let elbow = if self.q0[3 * i + 1] < 0.0 { -1.0 } else { 1.0 };
+                let Some(q) = arm.ik(&g, elbow) else {
+                    let b = &arm.base;
                     let w = Vector2::new(g.x, g.y) - Vector2::new(b[0], b[1]);
                     return Err(err(
                         "scenario.offset_m",
@@ -264,6 +298,20 @@ impl Seed003Setup {
                             w.norm()
                         ),
                         "a desired tip trajectory both arms can reach for the whole run",
+                    ));
+                };
+                let sigma = arm.jacobian(&q).singular_values().min();
+                if sigma < SINGULAR_PATH_SIGMA {
+                    return Err(err(
+                        "duration_s",
+                        format!(
+                            "{} (the desired trajectory takes arm {} to σ_min(J) = {sigma:.3} at t = {t:.2} s)",
+                            self.duration_s,
+                            i + 1
+                        ),
+                        &format!(
+                            "a run whose trajectory keeps both arms at σ_min(J) ≥ {SINGULAR_PATH_SIGMA} (shorter, or scenario.theta_reflect_s)"
+                        ),
                     ));
                 }
             }
@@ -282,6 +330,7 @@ impl Seed003Setup {
         );
         law.grasp = self.grasp;
         law.force_integrals = self.force_integrals;
+        law.theta_reflect_s = self.theta_reflect_s;
         law
     }
 }

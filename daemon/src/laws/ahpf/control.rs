@@ -270,6 +270,9 @@ pub struct Ahpf {
     /// act only proportionally, through the Δλ_t, Δλ_I terms of (44): the conventional hybrid
     /// position/force scheme the paper compares against (`scheme::seed003`, the CHPF study).
     pub force_integrals: bool,
+    /// Half-period of the reflected orientation reference ([`Trajectory::at_with`]); `None`:
+    /// the paper's.
+    pub theta_reflect_s: Option<f64>,
     /// ∫Δλ_t (23), ∫Δλ_I (24).
     pub int_t: f64,
     pub int_i: f64,
@@ -334,6 +337,7 @@ impl Ahpf {
             com: ComEstimator::new(r0, &pts, 0.0),
             grasp: GraspSource::Vision,
             force_integrals: true,
+            theta_reflect_s: None,
             int_t: 0.0,
             int_i: 0.0,
             prev_qr: None,
@@ -463,7 +467,9 @@ impl Ahpf {
         let lambda_t = contact_force_estimate(&jt, &input.f_e, &Vector3::zeros());
         let lambda_td = if contact { g.lambda_td } else { 0.0 };
         // errors (20)–(24)
-        let r: TipRef = self.trajectory.at(input.t, &self.offset);
+        let r: TipRef = self
+            .trajectory
+            .at_with(input.t, &self.offset, self.theta_reflect_s);
         let xt_err = r.x - input.x_t;
         Self::deriv(
             &mut self.prev_xt,

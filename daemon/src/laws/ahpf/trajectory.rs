@@ -31,6 +31,29 @@ impl Trajectory {
         }
     }
 
+    /// [`Trajectory::at`] with the orientation optionally reflected every `reflect_s` seconds
+    /// (not the paper's; `[scenario] theta_reflect_s`): `θ_td = −c·tri(t)` with `tri` the
+    /// triangle wave of half-period `reflect_s`, so the first `reflect_s` seconds are (72)/(73)/
+    /// (75) exactly and the object then turns back instead of on. The paper's θ_td = −t/60
+    /// (−t/50) is monotone: past ≈ 20 s it turns the object so far that arm 2 reaches its elbow
+    /// singularity (`tandem_model::dual_arm`), which a longer run (e.g. the 60 s wall-clock
+    /// run) cannot follow.
+    pub fn at_with(&self, t: f64, offset: &Vector3<f64>, reflect_s: Option<f64>) -> TipRef {
+        let mut r = self.at(t, offset);
+        if let Some(h) = reflect_s.filter(|h| *h > 0.0 && h.is_finite()) {
+            let rate = -r.xd[2]; // c of θ_td = −c t
+            let ph = t.rem_euclid(2.0 * h);
+            let (tri, dir) = if ph <= h {
+                (ph, 1.0)
+            } else {
+                (2.0 * h - ph, -1.0)
+            };
+            r.x[2] = offset[2] - rate * tri;
+            r.xd[2] = -rate * dir;
+        }
+        r
+    }
+
     /// The reference at `t` plus a constant offset of the position.
     pub fn at(&self, t: f64, offset: &Vector3<f64>) -> TipRef {
         let lo = paper_lo();
@@ -82,6 +105,20 @@ impl Trajectory {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn reflected_orientation_is_the_paper_s_then_turns_back() {
+        let z = Vector3::zeros();
+        let tr = Trajectory::Curved;
+        for t in [0.0, 5.0, 19.9] {
+            assert_eq!(tr.at_with(t, &z, Some(20.0)), tr.at(t, &z));
+        }
+        let r = tr.at_with(30.0, &z, Some(20.0));
+        assert!((r.x[2] + 10.0 / 50.0).abs() < 1e-12 && r.xd[2] > 0.0);
+        assert_eq!(r.x.fixed_rows::<2>(0), tr.at(30.0, &z).x.fixed_rows::<2>(0));
+        let r = tr.at_with(45.0, &z, Some(20.0));
+        assert!((r.x[2] + 5.0 / 50.0).abs() < 1e-12 && r.xd[2] < 0.0);
+    }
 
     #[test]
     fn derivatives_match_finite_differences() {
