@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 /// One scheme's figures in one scenario.
 #[derive(Debug, Clone, Serialize, Default)]
 pub struct SchemeFigures {
-    /// The recording they come from.
+    /// The recording they come from (for the one reported on: its deployment name).
     pub file: String,
     pub tip_rms_mm: Option<f64>,
     pub internal_force_rms_n: Option<f64>,
@@ -28,6 +28,8 @@ pub struct ComparisonRow {
 }
 
 const SCENARIOS: [&str; 3] = ["free", "flat", "curved"];
+/// A cell without a run.
+const EMPTY_CELL: &str = "       -        -        -";
 
 fn figures(r: &Seed003Report, file: &str) -> SchemeFigures {
     SchemeFigures {
@@ -113,7 +115,7 @@ pub fn render(rows: &[ComparisonRow]) -> String {
             f(c.internal_force_rms_n, 3),
             f(c.contact_force_rms_n, 3)
         ),
-        None => format!("{:>8} {:>8} {:>8}", "-", "-", "-"),
+        None => EMPTY_CELL.to_string(),
     };
     let mut s = String::from(
         "AHPF against CHPF (RMS over the last 5 s; tip mm, internal-force error N, contact-force error N)\n\

@@ -275,44 +275,52 @@ impl Seed003Setup {
     /// `scenario.theta_reflect_s`).
     pub fn check_reachable(&self) -> Result<(), String> {
         let n = (self.duration_s / REACH_STEP_S).ceil() as usize;
-        for k in 0..=n {
-            let t = k as f64 * REACH_STEP_S;
-            let x_t = self
-                .trajectory
-                .at_with(t, &self.offset, self.theta_reflect_s)
-                .x;
-            let x_o = self.chain.object_from_tip(&x_t);
-            for i in 0..2 {
-                let g = self.chain.grasp_pose(&x_o, i);
-                let arm = &self.chain.arms[i];
-                let elbow = if self.q0[3 * i + 1] < 0.0 { -1.0 } else { 1.0 };
-                let Some(q) = arm.ik(&g, elbow) else {
-                    let b = &arm.base;
-                    let w = Vector2::new(g.x, g.y) - Vector2::new(b[0], b[1]);
-                    return Err(err(
-                        "scenario.offset_m",
-                        format!(
-                            "{:?} (trajectory unreachable at t = {t:.2} s: arm {}'s grasp {:.3} m from its base)",
-                            self.offset.as_slice(),
-                            i + 1,
-                            w.norm()
-                        ),
-                        "a desired tip trajectory both arms can reach for the whole run",
-                    ));
-                };
-                let sigma = arm.jacobian(&q).singular_values().min();
-                if sigma < SINGULAR_PATH_SIGMA {
-                    return Err(err(
-                        "duration_s",
-                        format!(
-                            "{} (the desired trajectory takes arm {} to σ_min(J) = {sigma:.3} at t = {t:.2} s)",
-                            self.duration_s,
-                            i + 1
-                        ),
-                        &format!(
-                            "a run whose trajectory keeps both arms at σ_min(J) ≥ {SINGULAR_PATH_SIGMA} (shorter, or scenario.theta_reflect_s)"
-                        ),
-                    ));
+        // first the workspace over the whole run, then the singularities
+        for singular in [false, true] {
+            for k in 0..=n {
+                let t = k as f64 * REACH_STEP_S;
+                let x_t = self
+                    .trajectory
+                    .at_with(t, &self.offset, self.theta_reflect_s)
+                    .x;
+                let x_o = self.chain.object_from_tip(&x_t);
+                for i in 0..2 {
+                    let g = self.chain.grasp_pose(&x_o, i);
+                    let arm = &self.chain.arms[i];
+                    let elbow = if self.q0[3 * i + 1] < 0.0 { -1.0 } else { 1.0 };
+                    match arm.ik(&g, elbow) {
+                        None if !singular => {
+                            let b = &arm.base;
+                            let w = Vector2::new(g.x, g.y) - Vector2::new(b[0], b[1]);
+                            return Err(err(
+                                "scenario.offset_m",
+                                format!(
+                                    "{:?} (trajectory unreachable at t = {t:.2} s: arm {}'s grasp {:.3} m from its base)",
+                                    self.offset.as_slice(),
+                                    i + 1,
+                                    w.norm()
+                                ),
+                                "a desired tip trajectory both arms can reach for the whole run",
+                            ));
+                        }
+                        Some(q) if singular => {
+                            let sigma = arm.jacobian(&q).singular_values().min();
+                            if sigma < SINGULAR_PATH_SIGMA {
+                                return Err(err(
+                                    "duration_s",
+                                    format!(
+                                        "{} (the desired trajectory takes arm {} to σ_min(J) = {sigma:.3} at t = {t:.2} s)",
+                                        self.duration_s,
+                                        i + 1
+                                    ),
+                                    &format!(
+                                        "a run whose trajectory keeps both arms at σ_min(J) ≥ {SINGULAR_PATH_SIGMA} (shorter, or scenario.theta_reflect_s)"
+                                    ),
+                                ));
+                            }
+                        }
+                        _ => {}
+                    }
                 }
             }
         }
