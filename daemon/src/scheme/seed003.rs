@@ -292,14 +292,24 @@ impl Seed003Setup {
                         None if !singular => {
                             let b = &arm.base;
                             let w = Vector2::new(g.x, g.y) - Vector2::new(b[0], b[1]);
+                            let why = format!(
+                                "trajectory unreachable at t = {t:.2} s: arm {}'s grasp {:.3} m from its base",
+                                i + 1,
+                                w.norm()
+                            );
+                            // the paper's trajectory itself leaves the workspace only when run
+                            // too long; otherwise the offset moved it out
+                            let (field, value) = if self.offset == Vector3::zeros() {
+                                ("duration_s", format!("{} ({why})", self.duration_s))
+                            } else {
+                                (
+                                    "scenario.offset_m",
+                                    format!("{:?} ({why})", self.offset.as_slice()),
+                                )
+                            };
                             return Err(err(
-                                "scenario.offset_m",
-                                format!(
-                                    "{:?} (trajectory unreachable at t = {t:.2} s: arm {}'s grasp {:.3} m from its base)",
-                                    self.offset.as_slice(),
-                                    i + 1,
-                                    w.norm()
-                                ),
+                                field,
+                                value,
                                 "a desired tip trajectory both arms can reach for the whole run",
                             ));
                         }
