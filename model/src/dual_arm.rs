@@ -23,8 +23,11 @@
 //!   symmetric placement (base angles 0 and π) drives arm 2 through its elbow singularity
 //!   within 4–8 s. [`BASE_ANGLES`] (−135°, −5°) were chosen by a scan over 5° steps as the
 //!   ones that keep both elbows farthest from singular over all three 20-s trajectories
-//!   (|cos q₂| ≤ 0.77, q₂ ≥ 40° from 0 or π). The model has no collisions between the arms
-//!   and the object (a planar abstraction).
+//!   (|cos q₂| ≤ 0.77, q₂ ≥ 40° from 0 or π). Run longer, the monotone θ_td takes arm 2 below
+//!   σ_min(J) = 0.05 at 21.4 s (curved), 23.9 s (flat) and 31.6 s (free), and out of its elbow
+//!   branch's reach soon after; `tandem check` refuses such a run (seed 003's scheme,
+//!   `SINGULAR_PATH_SIGMA`). The model has no collisions between the arms and the object (a
+//!   planar abstraction).
 //! * Masses and inertias: the paper's Appendix D table is missing from the seed's text. Chosen
 //!   (not from a public source; plausible for a light table-top arm of these lengths built from
 //!   aluminium tube with joint drives, and for a welding torch of ≈2 kg): links 2.0 / 1.4 /
