@@ -78,6 +78,10 @@ enum Cmd {
         /// output directory, figures inline (its path is printed).
         #[arg(long, value_enum, default_value_t = ReportFormat::Text)]
         format: ReportFormat,
+        /// Further recordings to tabulate beside this one (seed 003: AHPF against CHPF per
+        /// scenario); repeatable.
+        #[arg(long)]
+        compare: Vec<PathBuf>,
     },
     /// Run a deployment for hours with injected delay/jitter/loss and looping operator scripts.
     Soak {
@@ -288,9 +292,10 @@ fn run(cli: Cli) -> Result<bool, tandem_runtime::Error> {
             out,
             json: as_json,
             format,
+            compare,
         } => {
             let dir = out.unwrap_or_else(|| report::default_out_dir(&file));
-            let r = report::report_file(&file, &dir)?;
+            let r = report::report_file(&file, &dir, &compare)?;
             match (as_json, format) {
                 (true, _) | (_, ReportFormat::Json) => println!("{}", json(&r)?),
                 (_, ReportFormat::Text) => print!("{}", report::render(&r)),
