@@ -230,6 +230,24 @@ impl Mirrors {
     pub fn jacobian_dot(&self, i: usize, q: &Vector3<f64>, qd: &Vector3<f64>) -> Matrix3<f64> {
         self.frames[i].rot * self.phantom.jacobian_dot(q, qd)
     }
+
+    /// The safe hold of mirror `i`, the VE frozen: `τ_i = g_i(q_i) + J_iᵀ (m_o g / r) e_z − D q̇_i`,
+    /// its own gravity compensation, an equal share of the ball's weight through (35)
+    /// (`τ = Jᵀ u`; r = 3 mirrors) and joint damping D. Applied by the plant while its commands
+    /// are stale or `SAFE_STATE`, so the grasped ball stays where it is (it does not drop and
+    /// drag the mirrors down), and the VE controller's bumpless start begins from it. Not
+    /// limited: the caller clamps to the joint limit.
+    pub fn hold_torque(
+        &self,
+        p: &VeParams,
+        i: usize,
+        q: &Vector3<f64>,
+        qd: &Vector3<f64>,
+        damping: f64,
+    ) -> Vector3<f64> {
+        let share = Vector3::new(0.0, 0.0, p.ball_mass_kg * p.gravity / layout::MIRRORS as f64);
+        self.phantom.gravity_torque(q) + self.jacobian(i, q).transpose() * share - qd * damping
+    }
 }
 
 /// The simulated virtual environment.
@@ -503,6 +521,25 @@ mod tests {
             assert!(e <= e0 * (1.0 + 1e-3), "energy grew: {e0} → {e}");
         }
         assert!(e < 0.9 * e0 && ve.is_finite(), "{e0} → {e}");
+    }
+
+    #[test]
+    fn the_hold_keeps_the_ball_where_it_is() {
+        // the hold alone, from rest at the origin: the ball stays within a millimetre for 2 s
+        // (the couplings take an equal third of its weight each; the damping settles them)
+        let mut ve = VirtualEnv::new(VeParams {
+            vf_stiffness: 0.0,
+            vf_damping: 0.0,
+            ..VeParams::default()
+        });
+        let p = ve.params;
+        for _ in 0..20_000 {
+            let tau: [Vector3<f64>; 3] = core::array::from_fn(|i| {
+                ve.mirrors.hold_torque(&p, i, &ve.q[i], &ve.qd[i], 0.02)
+            });
+            ve.step(&tau, 1e-4);
+        }
+        assert!((ve.ball - p.point(0)).norm() < 1e-3, "ball {:?}", ve.ball);
     }
 
     #[test]

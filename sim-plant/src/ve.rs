@@ -4,8 +4,9 @@
 //!
 //! Command contract: `count = 12` (`layout::STATE_COUNT`), `mode = TORQUE`; entries 0..9 are the
 //! mirrors' joint torques, 9..12 (the ball) must be 0. State: see `telerehab::layout`.
-//! Safe state (no fresh command for `command_timeout`): every mirror holds with gravity
-//! compensation and joint damping; the ball stays in the (uncommanded) grasp.
+//! Safe state (no fresh command for `command_timeout`, or a `SAFE_STATE` command): the VE
+//! freezes — every mirror holds with its gravity compensation, an equal share of the ball's
+//! weight and joint damping ([`safe_torques`]), so the ball stays in the grasp where it is.
 
 use serde::Deserialize;
 use tandem_ipc::{
@@ -234,11 +235,13 @@ pub fn descriptor(source_id: u32, rate_hz: f64, now_ns: u64) -> DeviceDescriptor
     d
 }
 
-/// The mirrors' safe hold: gravity compensation − damping · q̇, limited.
+/// The mirrors' safe hold ([`tandem_model::telerehab::Mirrors::hold_torque`]: gravity
+/// compensation, an equal share of the ball's weight, − damping · q̇), limited.
 pub fn safe_torques(ve: &VirtualEnv, damping: f64) -> [Vector3<f64>; 3] {
     core::array::from_fn(|i| {
-        let g = ve.mirrors.phantom.gravity_torque(&ve.q[i]);
-        (g - ve.qd[i] * damping).map(|t| t.clamp(-MIRROR_TORQUE_MAX_NM, MIRROR_TORQUE_MAX_NM))
+        ve.mirrors
+            .hold_torque(&ve.params, i, &ve.q[i], &ve.qd[i], damping)
+            .map(|t| t.clamp(-MIRROR_TORQUE_MAX_NM, MIRROR_TORQUE_MAX_NM))
     })
 }
 

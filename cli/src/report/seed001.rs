@@ -11,7 +11,7 @@
 #![allow(clippy::needless_range_loop)] // parallel fixed-size arrays (mirrors, axes) indexed together
 
 use super::plot::{figure, Line, Panel, COLORS};
-use super::series::{median, numbers, Series};
+use super::series::{median, number, numbers, Series};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -21,11 +21,19 @@ use tandem_recorder::read::{scan, Contents, Message};
 
 /// Largest torque step per cycle that still counts as smooth, as a fraction of the joint's
 /// limit: a chattering law flips between its bounds (a step of 2·τ_max); the boundary-layer law
-/// moves by its Lipschitz bound times the state's change in one cycle, far below 5 %.
+/// moves by its Lipschitz bound times the state's change in one cycle, and the VE's hand-over
+/// from the plant's hold adds at most 0.6 % (`tandem_daemon::controller::seed001::handover`),
+/// far below 5 %. Applies to the whole run, the activation included: the step is measured on
+/// the torque the actuator applies, which is its own safe hold while the command is flagged
+/// `SAFE_STATE` (the plant: gravity compensation − damping; a shim: zero torque).
 pub const TORQUE_STEP_BOUND: f64 = 0.05;
 
-/// The activation transient excluded from the torque-rate bound, s.
+/// The start transient reported apart (`activation_step_max_ratio`), s; it is also inside the
+/// bound.
 pub const ACTIVATION_S: f64 = 0.1;
+
+/// `flags::SAFE_STATE` of a command header.
+const SAFE_STATE: u64 = tandem_ipc::flags::SAFE_STATE as u64;
 
 /// One operator's force figures.
 #[derive(Debug, Clone, Serialize, PartialEq)]
@@ -58,7 +66,8 @@ pub struct Seed001Report {
     pub operators: Vec<OperatorRow>,
     /// RMS of F_int − F_int^d over every mirror and axis, after the first second, N.
     pub internal_force_error_rms_n: Option<f64>,
-    /// Largest |Δτ| per cycle over the run, per commanded endpoint, as a fraction of the limit.
+    /// Largest |Δτ| per cycle of the applied torque over the whole run (activation included),
+    /// per commanded endpoint, as a fraction of the limit.
     pub torque_step_max_ratio: BTreeMap<String, f64>,
     pub torque_step_bound_ratio: f64,
     /// The same over the first [`ACTIVATION_S`] of commanding (the start transient).
@@ -72,7 +81,10 @@ pub struct Seed001Report {
 struct Signals {
     truth: Series,
     forces: BTreeMap<String, Series>,
+    /// Torques, the last entry 1.0 when the command was flagged `SAFE_STATE`.
     commands: BTreeMap<String, Series>,
+    /// The plant's mirror joints: q[0..9] then q̇[0..9].
+    joints: Series,
     delays: BTreeMap<String, Vec<f64>>,
 }
 
@@ -93,16 +105,24 @@ impl Signals {
         };
         if tail(topic, "plant", "truth") == Some(ve) {
             push(&mut self.truth, numbers(v, "/values"));
+        } else if tail(topic, "plant", "state") == Some(ve) {
+            let j = numbers(v, "/q").zip(numbers(v, "/qd")).map(|(q, qd)| {
+                let n = layout::ACTUATED.min(q.len()).min(qd.len());
+                q[..n].iter().chain(&qd[..n]).copied().collect()
+            });
+            push(&mut self.joints, j);
         } else if let Some(d) = tail(topic, "device", "state") {
             let f = numbers(v, "/wrench")
                 .map(|w| vec![(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt()]);
             push(self.forces.entry(d.to_owned()).or_default(), f);
         } else if let Some(d) = tail(topic, "device", "command").or(tail(topic, "plant", "command"))
         {
-            push(
-                self.commands.entry(d.to_owned()).or_default(),
-                numbers(v, "/torque"),
-            );
+            let safe = number(v, "/header/flags").map_or(0, |f| f as u64) & SAFE_STATE != 0;
+            let tau = numbers(v, "/torque").map(|mut t| {
+                t.push(f64::from(u8::from(safe)));
+                t
+            });
+            push(self.commands.entry(d.to_owned()).or_default(), tau);
         } else if let Some(l) = tail(topic, "teleop", "rx") {
             let d = m.publish_time.saturating_sub(m.log_time) as f64 * 1e-6;
             self.delays.entry(l.to_owned()).or_default().push(d);
@@ -259,32 +279,33 @@ pub fn report(
         }
         Err(e) => r.notes.push(format!("internal forces: {e}")),
     }
-    // torque steps per cycle
+    // torque steps per cycle, of the torque the actuator applies
+    let hold = HoldModel::new(&params, plant);
     for (name, s) in &sig.commands {
-        let lim = if *name == ve {
-            tandem_plant::ve::MIRROR_TORQUE_MAX_NM
+        let (lim, plant_hold) = if *name == ve {
+            (tandem_plant::ve::MIRROR_TORQUE_MAX_NM, Some(&hold))
         } else {
-            tandem_daemon::controller::seed001::operator::FEEDBACK_MAX_N * 0.3
+            (
+                tandem_daemon::controller::seed001::operator::FEEDBACK_MAX_N * 0.3,
+                None,
+            )
         };
-        let mut worst = 0.0f64;
-        // the first 100 ms of commanding are the activation transient (the grasp's squeeze and
-        // the gravity loads taken up from the safe state), reported apart; after it, a step is the
-        // law's own rate
+        let applied = applied_torques(s, plant_hold, &sig.joints);
         let start =
             s.v.iter()
-                .position(|v| v.iter().any(|x| *x != 0.0))
+                .position(|v| v.last() == Some(&0.0))
                 .map(|k| s.t[k])
                 .unwrap_or(0.0);
-        let mut first = 0.0f64;
-        for (k, w) in s.v.windows(2).enumerate() {
-            if s.t[k] < start + ACTIVATION_S {
-                for (a, b) in w[0].iter().zip(&w[1]) {
-                    first = first.max((b - a).abs() / lim);
-                }
-                continue;
-            }
-            for (a, b) in w[0].iter().zip(&w[1]) {
-                worst = worst.max((b - a).abs() / lim);
+        let (mut worst, mut first) = (0.0f64, 0.0f64);
+        for (k, w) in applied.windows(2).enumerate() {
+            let step = w[0]
+                .iter()
+                .zip(&w[1])
+                .map(|(a, b)| (b - a).abs() / lim)
+                .fold(0.0, f64::max);
+            worst = worst.max(step);
+            if s.t[k + 1] >= start && s.t[k + 1] < start + ACTIVATION_S {
+                first = first.max(step);
             }
         }
         r.torque_step_max_ratio.insert(name.clone(), worst);
@@ -307,6 +328,70 @@ pub fn report(
     }
     plots(&mut r, &sig, &fint, &fint_d, &params, t0, out_dir)?;
     Ok(r)
+}
+
+/// The plant's safe hold, as the plant applies it while its commands are `SAFE_STATE`.
+struct HoldModel {
+    mirrors: tandem_model::telerehab::Mirrors,
+    params: VeParams,
+    damping: f64,
+}
+
+impl HoldModel {
+    fn new(params: &VeParams, plant: &tandem_runtime::topology::PlantConfig) -> Self {
+        let damping = tandem_plant::ve::VeConfig::from_table(&plant.params, &plant.name)
+            .map_or(0.0, |c| c.safe_damping);
+        Self {
+            mirrors: tandem_model::telerehab::Mirrors::new(params),
+            params: *params,
+            damping,
+        }
+    }
+
+    /// The hold per mirror joint (`Mirrors::hold_torque`, limited as
+    /// `tandem_plant::ve::safe_torques` does), from q[0..9], q̇[0..9].
+    fn torques(&self, j: &[f64]) -> Vec<f64> {
+        let n = layout::ACTUATED;
+        if j.len() < 2 * n {
+            return vec![0.0; n];
+        }
+        let lim = tandem_plant::ve::MIRROR_TORQUE_MAX_NM;
+        let mut out = Vec::with_capacity(n);
+        for i in 0..layout::MIRRORS {
+            let q = nalgebra::Vector3::new(j[3 * i], j[3 * i + 1], j[3 * i + 2]);
+            let qd = nalgebra::Vector3::new(j[n + 3 * i], j[n + 3 * i + 1], j[n + 3 * i + 2]);
+            let h = self
+                .mirrors
+                .hold_torque(&self.params, i, &q, &qd, self.damping);
+            out.extend(h.iter().map(|t| t.clamp(-lim, lim)));
+        }
+        out
+    }
+}
+
+/// The torque each command of `s` made the actuator apply: the command's torques, or, flagged
+/// `SAFE_STATE`, its own safe hold (the plant's from its latest recorded joints; a shim's is
+/// zero).
+fn applied_torques(s: &Series, hold: Option<&HoldModel>, joints: &Series) -> Vec<Vec<f64>> {
+    let mut j = 0usize;
+    s.t.iter()
+        .zip(&s.v)
+        .map(|(t, v)| {
+            let n = v.len().saturating_sub(1);
+            if v.last() != Some(&1.0) {
+                return v[..n].to_vec();
+            }
+            let Some(h) = hold else {
+                return vec![0.0; n];
+            };
+            while j + 1 < joints.t.len() && joints.t[j + 1] <= *t {
+                j += 1;
+            }
+            let mut tau = joints.v.get(j).map_or(vec![0.0; n], |q| h.torques(q));
+            tau.resize(n, 0.0);
+            tau
+        })
+        .collect()
 }
 
 fn plots(

@@ -178,18 +178,13 @@ pub fn scheme_params(
     Ok(g)
 }
 
-/// The VE's geometry from its `[[plant]]`.
-fn ve_params(
-    dep: &DeploymentConfig,
-    site: &str,
-) -> Result<tandem_model::telerehab::VeParams, String> {
+/// The VE plant's `[[plant]]` parameters (its geometry and its safe hold).
+fn ve_config(dep: &DeploymentConfig, site: &str) -> Result<tandem_plant::ve::VeConfig, String> {
     let p = dep
         .plants_at(site)
         .next()
         .ok_or_else(|| format!("site {site}: no virtual-env plant"))?;
-    Ok(tandem_plant::ve::VeConfig::from_table(&p.params, &p.name)
-        .map_err(|e| e.to_string())?
-        .params())
+    tandem_plant::ve::VeConfig::from_table(&p.params, &p.name).map_err(|e| e.to_string())
 }
 
 impl Scheme for Seed001 {
@@ -210,7 +205,8 @@ impl Scheme for Seed001 {
             return Ok(Box::new(RehabOperator::default()));
         }
         let gains = scheme_params(ctx.dep, ctx.dir).map_err(|e| e.to_string())?;
-        let params = ve_params(ctx.dep, &ctx.site.name)?;
+        let plant = ve_config(ctx.dep, &ctx.site.name)?;
+        let params = plant.params();
         let ops = operator_sites(ctx.dep);
         let index = |s: &str| ops.iter().position(|o| *o == s).unwrap_or(usize::MAX);
         let is_op = |s: &str| ctx.dep.site(s).is_some_and(|x| x.role == OPERATOR.name);
@@ -227,9 +223,10 @@ impl Scheme for Seed001 {
             .filter(|l| is_op(&l.to))
             .map(|l| index(&l.to))
             .collect();
-        Ok(Box::new(VeController::new(
-            gains, params, &link_in, &link_out,
-        )?))
+        Ok(Box::new(
+            VeController::new(gains, params, &link_in, &link_out)?
+                .with_hold_damping(plant.safe_damping),
+        ))
     }
     fn check_deployment(
         &self,

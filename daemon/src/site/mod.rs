@@ -4,6 +4,7 @@
 
 pub mod io;
 pub mod run;
+pub mod startup;
 
 use tandem_ipc::validate::SequenceGuard;
 use tandem_ipc::{lifecycle, ControlRequest, HasHeader, Limits, Validate};

@@ -15,6 +15,7 @@
 //!   exits with the error at the next housekeeping.
 
 use super::io::{JointOut, SiteIn, SiteOut};
+use super::startup::{Silent, StartupReport};
 use super::{condition, Component, EstopLatch, InputTrack, OutputCounters, Ramp};
 use crate::scheme::{RoleController, RoleSpec};
 use crate::summary::SiteWatchdog;
@@ -162,6 +163,11 @@ pub struct Site {
     pub stalls: u64,
     ramp: Ramp,
     pub mismatch: Option<Mismatch>,
+    /// The deployment-file field of each joint endpoint and incoming link, and what feeds it
+    /// (for the start-up report).
+    joint_fields: Vec<(String, String)>,
+    link_fields: Vec<(String, String, bool)>,
+    startup: StartupReport,
 }
 
 fn err<E: core::fmt::Display>(e: E) -> String {
@@ -265,6 +271,37 @@ impl Site {
         if links_in.len() > MAX_SITE_LINKS || links_out.len() > MAX_SITE_LINKS {
             return Err(format!("site {site}: more than {MAX_SITE_LINKS} links"));
         }
+        let joint_fields = joints
+            .iter()
+            .map(|j| match j.kind {
+                EndpointKind::Device => (
+                    format!(
+                        "device[{}] {:?}",
+                        dep.devices.iter().position(|d| d.name == j.name).unwrap_or(0),
+                        j.name
+                    ),
+                    format!("tandem-shim --device {}", j.name),
+                ),
+                EndpointKind::Plant => (
+                    format!(
+                        "plant[{}] {:?}",
+                        dep.plants.iter().position(|p| p.name == j.name).unwrap_or(0),
+                        j.name
+                    ),
+                    format!("tandem-plant --plant {}", j.name),
+                ),
+            })
+            .collect();
+        let link_fields = links_in
+            .iter()
+            .map(|l| {
+                let i = dep.links.iter().position(|x| x.name == l.name).unwrap_or(0);
+                let from = dep.links.get(i).map(|x| x.from.clone()).unwrap_or_default();
+                // a peer the file never starts (it serves nothing) is silent by design
+                let started = dep.site(&from).is_some_and(|s| !dep.serves_nothing(s));
+                (format!("link[{i}] {:?}", l.name), from, started)
+            })
+            .collect();
         let source_id = source::site(index);
         Ok(Self {
             name: site.to_owned(),
@@ -294,6 +331,9 @@ impl Site {
             stalls: 0,
             ramp: Ramp::new(dep.rate_hz),
             mismatch: None,
+            joint_fields,
+            link_fields,
+            startup: StartupReport::default(),
         })
     }
 
@@ -375,6 +415,32 @@ impl Site {
             all_fresh &= fresh;
         }
         all_fresh
+    }
+
+    /// The start-up report ([`super::startup`]): names every input never live so far.
+    fn report_silent(&self) {
+        let never = |l: &tandem_runtime::watchdog::LivenessCounts| {
+            l.startup_waits > 0 && l.startup_wait_ns.is_none()
+        };
+        for (j, (field, feeder)) in self.joints.iter().zip(&self.joint_fields) {
+            if j.descriptor.is_none() || never(&j.track.liveness.counts) {
+                let s = Silent::Endpoint {
+                    field: field.clone(),
+                    announced: j.descriptor.is_some(),
+                    feeder: feeder.clone(),
+                };
+                tracing::error!(site = %self.name, "{}", s.message(&self.name));
+            }
+        }
+        for (l, (field, from, started)) in self.links_in.iter().zip(&self.link_fields) {
+            if *started && never(&l.track.liveness.counts) {
+                let s = Silent::Link {
+                    field: field.clone(),
+                    from: from.clone(),
+                };
+                tracing::error!(site = %self.name, "{}", s.message(&self.name));
+            }
+        }
     }
 
     fn poll_links(&mut self, now: u64, m: &mut LoopMetrics) -> bool {
@@ -506,6 +572,10 @@ impl CycleTask for Site {
     fn housekeeping(&mut self, c: &Cycle, m: &mut LoopMetrics, overruns: u64) -> LoopControl {
         if self.mismatch.is_some() {
             return LoopControl::Stop;
+        }
+        let since_start_s = c.now_ns.saturating_sub(self.start_ns.unwrap_or(c.now_ns)) as f64 * 1e-9;
+        if self.startup.due(since_start_s) {
+            self.report_silent();
         }
         let age_ms = self
             .links_in

@@ -14,6 +14,8 @@ mod relay;
 mod scenarios;
 mod security;
 mod seed001;
+mod seed001_faults;
+mod seed001_wall;
 mod seed003;
 mod service;
 mod soak;

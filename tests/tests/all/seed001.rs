@@ -6,8 +6,8 @@
 //! For CI the scenario runs at half its time scale (every script phase and the VF switch at
 //! half their times, 120 s in all), which keeps each move, dwell and both VF modes: the figures
 //! mean the same thing as in the 240 s file. Bad input: a negative ζ, a mid-point outside the
-//! workspace and an operator count the plant cannot serve fail `tandem check` naming the field,
-//! and `tandem up` starts nothing.
+//! workspace, an operator count the plant cannot serve and an operator site without its device
+//! fail `tandem check` naming the field, and `tandem up` starts nothing.
 
 use std::path::{Path, PathBuf};
 use tandem_tests::{json, process, tandem, unique_name};
@@ -232,5 +232,14 @@ fn bad_telerehab_files_fail_naming_the_field() {
             .retain(|l| !l["name"].as_str().unwrap().starts_with("trainee"));
     });
     check_fails(&cfg, "operator sites");
+    // three operator sites, but only two shims (the trainee's [[device]] missing): the static
+    // form of "only two shims running" (the running form: seed001_faults.rs)
+    let cfg = variant("telerehab.toml", &dir, 1.0, |d| {
+        d["device"]
+            .as_array_mut()
+            .unwrap()
+            .retain(|s| s["site"].as_str() != Some("trainee"));
+    });
+    check_fails(&cfg, "device = no device with site = \"trainee\", task = \"primary\"");
     let _ = std::fs::remove_dir_all(&dir);
 }

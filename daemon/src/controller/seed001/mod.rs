@@ -18,15 +18,26 @@
 //!   mirror spends, without the static gravity terms G of (23) (a patient should not hold the
 //!   virtual ball's weight). That is what makes the VF felt: resistive, every mirror pushes
 //!   against it and every operator with it; assistive, the VF carries the ball.
-//! - **A missing operator** (its link stale, its site killed): the VE holds — the desired
-//!   position freezes where the ball is, Ẋ_d = 0, the grasp and its internal forces stay — until
-//!   every link is fresh again, and then re-couples from the ball's position (the operators'
-//!   displacements are re-indexed). All stop safely rather than the rest continuing: the ball is
-//!   a shared object coupled to a patient's limb, and a therapist-guided exercise whose
-//!   therapist (or patient) vanished must not go on moving it.
+//! - **A missing operator** (its link stale: its `tandemd` or its shim killed, its network
+//!   gone): **all stop safely**, the rest do not continue. The VE holds: the desired position
+//!   freezes where the ball is, Ẋ_d = 0, and every mirror — the missing operator's included —
+//!   keeps the grasp and its internal forces, so the ball and that mirror stay put (its safe
+//!   hold; the missing operator's own device is in its shim's safe state, zero torque). The
+//!   other operators' sites stay ACTIVE: their devices keep gravity compensation and render the
+//!   hold's force, ≈ 0, so they feel the exercise pause instead of being dropped. Once every
+//!   link is fresh again the VE re-couples from the ball's position (the operators'
+//!   displacements are re-indexed), so nothing jumps. Why not let the others continue: the
+//!   ball is one object coupled to every operator's limb through its mirror; if the therapist
+//!   and the trainee went on moving it while the patient's site was gone, the patient's mirror
+//!   would be carried through the exercise without the patient, whose share of the load (ζ)
+//!   the others would then take up unannounced; if the therapist's site is the one lost, the
+//!   patient would go on exercising, against the fixture, with nobody supervising. A paused exercise is safe for every role,
+//!   and a therapist restarts it by reconnecting. Tested through the whole system in
+//!   `tests/tests/all/seed001_faults.rs`.
 //! - **No run starts half-configured:** until every operator's link has been fresh once, the VE
 //!   holds the ball at the origin and the operators feel nothing.
 
+pub mod handover;
 pub mod operator;
 pub mod ve;
 

@@ -79,7 +79,10 @@ impl RoleController for RehabOperator {
         p.channels[0].f[..3].copy_from_slice(f_h.as_slice());
     }
 
+    /// Yes: the shim's safe state is zero torque (`driver.safe()`), so the site's activation
+    /// ramp (0 → 1 over 0.5 s) starts the gravity compensation and the rendered force from
+    /// exactly what the device applied: a bumpless start, |Δτ| ≤ |τ|/500 per cycle.
     fn ramp_in(&self) -> bool {
-        false
+        true
     }
 }

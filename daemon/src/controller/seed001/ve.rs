@@ -2,6 +2,7 @@
 
 #![allow(clippy::needless_range_loop)] // parallel fixed-size arrays (mirrors, axes) indexed together
 
+use super::handover::{blend, Handover};
 use crate::laws::telerehab::{
     control_signal, internal_forces, joint_torque, optimal_split, p_o_point_mass, p_t_arm,
     reference_joint_motion, sliding_surface, InternalForceGains, InternalForceLaw, SmcGains,
@@ -69,6 +70,10 @@ pub struct VeController {
     op_origin: [Vector3<f64>; R],
     ball_origin: Vector3<f64>,
     holding: bool,
+    /// Joint damping D of the plant's safe hold (`Mirrors::hold_torque`, what the mirrors get
+    /// before the law is ACTIVE), N·m·s/rad: the hand-over starts from that hold.
+    hold_damping: f64,
+    handover: Handover,
     /// The last desired object position.
     pub x_d: Vector3<f64>,
     /// This cycle's motion efforts, internal forces and their desired values.
@@ -117,12 +122,25 @@ impl VeController {
             op_origin: [Vector3::zeros(); R],
             ball_origin: o,
             holding: true,
+            hold_damping: 0.0,
+            handover: Handover::default(),
             x_d: o,
             u_m: [Vector3::zeros(); MAX_ARMS],
             f_int: [Vector3::zeros(); MAX_ARMS],
             f_int_d: [Vector3::zeros(); MAX_ARMS],
             figures: VeFigures::default(),
         })
+    }
+
+    /// The plant's safe-hold joint damping (`[[plant]] safe_damping`), for the hand-over.
+    pub fn with_hold_damping(mut self, d: f64) -> Self {
+        self.hold_damping = if d.is_finite() { d } else { 0.0 };
+        self
+    }
+
+    /// Whether the hand-over from the plant's hold to the law is over (see [`super::handover`]).
+    pub fn handed_over(&self) -> bool {
+        self.handover.done()
     }
 
     /// σ_i (36).
@@ -181,6 +199,8 @@ impl RoleController for VeController {
         for l in &mut self.laws {
             l.reset();
         }
+        // bumpless start: from the plant's safe hold to the law over HANDOVER_S
+        self.handover.restart();
         let s = &input.plants[0].state;
         let ball = v3(&s.q[layout::Q_BALL]);
         if !self.holding {
@@ -246,11 +266,22 @@ impl RoleController for VeController {
         o.mode = command_mode::TORQUE;
         o.torque = [0.0; tandem_ipc::MAX_JOINTS];
         let dt = input.dt_s;
+        // the hand-over (handover.rs): τ = τ_hold + w (τ_law − τ_hold); the squeeze demand comes
+        // in with the same w and the integrators of (41) hold until w = 1
+        let w = self.handover.next(dt);
+        let dt_int = if w < 1.0 { 0.0 } else { dt };
         #[allow(clippy::needless_range_loop)] // i indexes the mirrors' parallel arrays
         for i in 0..R {
-            let u_f = self.laws[i].step(&self.f_int[i], &self.f_int_d[i], dt);
+            let u_f = self.laws[i].step(&self.f_int[i], &(self.f_int_d[i] * w), dt_int);
             let tau = joint_torque(&j[i], &self.u_m[i], &u_f);
-            o.torque[3 * i..3 * i + 3].copy_from_slice(tau.as_slice());
+            let q = v3(&s.q[3 * i..3 * i + 3]);
+            let qd = v3(&s.qd[3 * i..3 * i + 3]);
+            let hold = self
+                .mirrors
+                .hold_torque(&self.params, i, &q, &qd, self.hold_damping);
+            for k in 0..3 {
+                o.torque[3 * i + k] = blend(hold[k], tau[k], w);
+            }
         }
         // to each operator: the ball, and the reaction of its mirror's motion effort
         for k in 0..self.n_out {
@@ -269,6 +300,8 @@ impl RoleController for VeController {
         }
     }
 
+    /// No: the site's ramp scales from zero torque, but the plant's safe hold applies gravity
+    /// compensation; the controller's own hand-over starts from that hold instead (handover.rs).
     fn ramp_in(&self) -> bool {
         false
     }
@@ -346,6 +379,85 @@ mod tests {
             s.wrench[3 + k] = ve.f_h[1][k];
             s.q[12 + k] = ve.f_h[2][k];
         }
+    }
+
+    /// The start from the plant's safe hold: without the hand-over the law's first torque steps
+    /// far beyond the 5 % bound from the hold; with it, no cycle's step of the applied torque
+    /// exceeds 1 % of the limit, and the ball stays put.
+    #[test]
+    fn activation_hands_over_from_the_plants_hold_without_a_step() {
+        let params = VeParams::default();
+        let gains = VeGains {
+            zeta: [0.45, 0.2, 0.35],
+            ..Default::default()
+        };
+        let lim = 1.0; // tandem_plant::ve::MIRROR_TORQUE_MAX_NM
+        let damping = 0.02;
+        let hold = |ve: &VirtualEnv| -> [f64; 9] {
+            core::array::from_fn(|j| {
+                let i = j / 3;
+                ve.mirrors.hold_torque(&ve.params, i, &ve.q[i], &ve.qd[i], damping)[j % 3]
+            })
+        };
+        let fresh_input = |ve: &VirtualEnv| {
+            let mut input = SiteIn::default();
+            input.dt_s = 1e-3;
+            let mut st = tandem_ipc::JointState::zeroed();
+            fill(ve, &mut st);
+            input.plants[0].state = st;
+            input.plants[0].fresh = true;
+            input
+        };
+        // the raw law (no activation: the hand-over counts as finished) against the hold
+        let ve = VirtualEnv::new(params);
+        let mut raw = VeController::new(gains, params, &[0, 1, 2], &[0, 1, 2]).unwrap();
+        let mut out = SiteOut::default();
+        raw.step(&fresh_input(&ve), &mut out);
+        let h = hold(&ve);
+        let raw_step = (0..9)
+            .map(|j| (out.plants[0].torque[j] - h[j]).abs() / lim)
+            .fold(0.0, f64::max);
+        let g_only: [f64; 9] =
+            core::array::from_fn(|j| ve.mirrors.phantom.gravity_torque(&ve.q[j / 3])[j % 3]);
+        let raw_vs_g = (0..9)
+            .map(|j| (out.plants[0].torque[j] - g_only[j]).abs() / lim)
+            .fold(0.0, f64::max);
+        eprintln!(
+            "law's first torque − hold: {raw_step:.3} of the limit (− gravity compensation only: {raw_vs_g:.3})"
+        );
+        assert!(raw_step > 0.05, "the case the hand-over is for");
+        // with the hand-over: three cycles of hold, then the law
+        let mut ve = VirtualEnv::new(params);
+        let mut c = VeController::new(gains, params, &[0, 1, 2], &[0, 1, 2])
+            .unwrap()
+            .with_hold_damping(damping);
+        let mut last = hold(&ve);
+        let mut worst: f64 = 0.0;
+        for cycle in 0..3000 {
+            let applied = if cycle < 3 {
+                hold(&ve)
+            } else {
+                let input = fresh_input(&ve);
+                if cycle == 3 {
+                    c.activate(&input);
+                }
+                c.step(&input, &mut out);
+                core::array::from_fn(|j| out.plants[0].torque[j].clamp(-lim, lim))
+            };
+            for j in 0..9 {
+                worst = worst.max((applied[j] - last[j]).abs() / lim);
+            }
+            last = applied;
+            let tau: [Vector3<f64>; 3] =
+                core::array::from_fn(|i| Vector3::new(applied[3 * i], applied[3 * i + 1], applied[3 * i + 2]));
+            for _ in 0..10 {
+                ve.step(&tau, 1e-4);
+            }
+        }
+        eprintln!("largest step with the hand-over: {worst:.4} of the limit");
+        assert!(c.handed_over());
+        assert!(worst <= 0.01, "step {worst}");
+        assert!((ve.ball - params.point(0)).norm() < 1e-3, "ball {:?}", ve.ball);
     }
 
     #[test]

@@ -47,6 +47,8 @@ pub struct Deployment {
     pub procs: Vec<Proc>,
     /// Incarnations started so far (restarts included).
     pub starts: u64,
+    /// Every process of the deployment, in start order.
+    pub order: Vec<String>,
 }
 
 fn repo() -> PathBuf {
@@ -82,6 +84,51 @@ impl Deployment {
             config,
             procs: Vec::new(),
             starts: 0,
+            order: START_ORDER.iter().map(|s| s.to_string()).collect(),
+        }
+    }
+
+    /// The repository's deployment `file` (e.g. `config/telerehab.toml`) under a unique name,
+    /// without its `duration_s`, its scenario replaced by `scenario` (the text of a scenario
+    /// file, written next to it); processes in `tandem up`'s start order (plant, shims, relay,
+    /// the site with the plant, the other sites).
+    pub fn of_file(tag: &str, file: &str, scenario: &str) -> Self {
+        let name = tandem_tests::unique_name(tag);
+        let dir = std::env::temp_dir().join(&name);
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let text = std::fs::read_to_string(repo().join(file)).expect("deployment file");
+        let mut t: toml::Table = text.parse().expect("deployment TOML");
+        t.insert("name".into(), toml::Value::String(name.clone()));
+        t.remove("duration_s");
+        let sc = dir.join("scenario.toml");
+        std::fs::write(&sc, scenario).expect("write scenario");
+        let mut table = toml::Table::new();
+        table.insert("file".into(), toml::Value::String(sc.display().to_string()));
+        t.insert("scenario".into(), toml::Value::Table(table));
+        let text = toml::to_string(&t).expect("TOML");
+        let config = dir.join("deployment.toml");
+        std::fs::write(&config, &text).expect("write deployment");
+        let dep = tandem_runtime::DeploymentConfig::from_toml(&text).expect("deployment");
+        let mut order = Vec::new();
+        for p in &dep.plants {
+            order.push(dep.plant_process_name(&p.name));
+        }
+        for d in &dep.devices {
+            order.push(format!("tandem-shim-{}", d.name));
+        }
+        if !dep.links.is_empty() {
+            order.push("tandem-relay".into());
+        }
+        let mut sites: Vec<_> = dep.sites.iter().filter(|s| !dep.serves_nothing(s)).collect();
+        sites.sort_by_key(|s| dep.plants_at(&s.name).next().is_none());
+        order.extend(sites.iter().map(|s| format!("tandemd-{}", s.name)));
+        Self {
+            name,
+            dir,
+            config,
+            procs: Vec::new(),
+            starts: 0,
+            order,
         }
     }
 
@@ -91,8 +138,14 @@ impl Deployment {
         let (bin, extra): (&str, Vec<String>) = match name {
             "tandem-plant" => ("tandem-plant", vec![]),
             "tandem-relay" => ("tandem-relay", vec![]),
-            "tandemd-remote" => ("tandemd", vec!["--site".into(), "remote".into()]),
-            "tandemd-local" => ("tandemd", vec!["--site".into(), "local".into()]),
+            site if site.starts_with("tandemd-") => (
+                "tandemd",
+                vec!["--site".into(), site["tandemd-".len()..].into()],
+            ),
+            plant if plant.starts_with("tandem-plant-") => (
+                "tandem-plant",
+                vec!["--plant".into(), plant["tandem-plant-".len()..].into()],
+            ),
             shim => (
                 "tandem-shim",
                 vec![
@@ -145,8 +198,8 @@ impl Deployment {
     }
 
     pub fn start_all(&mut self) {
-        for n in START_ORDER {
-            self.start(n);
+        for n in self.order.clone() {
+            self.start(&n);
         }
     }
 
@@ -192,9 +245,8 @@ impl Deployment {
     pub fn stop_all(&mut self) -> Vec<Exit> {
         let mut exits = Vec::new();
         let mut procs = std::mem::take(&mut self.procs);
-        procs.sort_by_key(|p| {
-            std::cmp::Reverse(START_ORDER.iter().position(|n| *n == p.name).unwrap_or(0))
-        });
+        let order = &self.order;
+        procs.sort_by_key(|p| std::cmp::Reverse(order.iter().position(|n| *n == p.name).unwrap_or(0)));
         for mut p in procs {
             // SAFETY: signalling our own child.
             unsafe { libc::kill(p.child.id() as i32, libc::SIGTERM) };
@@ -256,6 +308,9 @@ pub struct StreamView {
     pub samples: u64,
     pub last_stamp_ns: u64,
     pub safe: bool,
+    /// The newest sample's joint positions and velocities.
+    pub q: [f64; tandem_ipc::MAX_JOINTS],
+    pub qd: [f64; tandem_ipc::MAX_JOINTS],
     /// Stamp of the first SAFE_STATE sample at or after `mark_ns`.
     pub first_safe_ns: Option<u64>,
     /// Stamp of the first not-SAFE_STATE sample at or after `mark_ns`.
@@ -274,6 +329,11 @@ pub struct Observer {
 
 impl Observer {
     pub fn open(deployment: &str, devices: &[&str]) -> Self {
+        Self::open_with_plant(deployment, devices, "wmm")
+    }
+
+    /// As [`Observer::open`], watching plant `plant` (its stream is named `plant`).
+    pub fn open_with_plant(deployment: &str, devices: &[&str], plant: &str) -> Self {
         let ports = Ports::open(deployment, "fault-observer").expect("observer node");
         let n = &ports.names;
         let status_sub = ports
@@ -287,7 +347,7 @@ impl Observer {
             streams.push((d.to_string(), s, StreamView::default()));
         }
         let s = ports
-            .subscriber(&n.plant_state("wmm").unwrap(), ChannelKind::State)
+            .subscriber(&n.plant_state(plant).unwrap(), ChannelKind::State)
             .expect("plant state subscriber");
         streams.push(("plant".into(), s, StreamView::default()));
         Self {
@@ -318,6 +378,8 @@ impl Observer {
                 v.samples += 1;
                 v.last_stamp_ns = s.header.stamp_ns;
                 v.safe = s.header.flags & flags::SAFE_STATE != 0;
+                v.q = s.q;
+                v.qd = s.qd;
                 if s.header.stamp_ns >= mark {
                     if v.safe {
                         v.first_safe_ns.get_or_insert(s.header.stamp_ns);
