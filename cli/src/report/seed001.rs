@@ -22,7 +22,7 @@ use tandem_recorder::read::{scan, Contents, Message};
 /// Largest torque step per cycle that still counts as smooth, as a fraction of the joint's
 /// limit: a chattering law flips between its bounds (a step of 2·τ_max); the boundary-layer law
 /// moves by its Lipschitz bound times the state's change in one cycle, and the VE's hand-over
-/// from the plant's hold adds at most 0.6 % (`tandem_daemon::controller::seed001::handover`),
+/// from the plant's hold adds at most 3 % (`tandem_daemon::controller::seed001::handover`),
 /// far below 5 %. Applies to the whole run, the activation included: the step is measured on
 /// the torque the actuator applies, which is its own safe hold while the command is flagged
 /// `SAFE_STATE` (the plant: gravity compensation − damping; a shim: zero torque).

@@ -384,6 +384,7 @@ fn deployments_are_isolated_by_name() {
         config: PathBuf::new(),
         procs: Vec::new(),
         starts: 0,
+        order: Vec::new(),
     };
     bd.clean();
     report("deployments isolated by name (nodes, services, command channels)");

@@ -6,9 +6,11 @@
 //! compensation, an equal third of the ball's weight, joint damping). The law's first output
 //! differs from it at once: the squeeze demand, which the internal-force law (40) answers with
 //! `(1 + K1) F_int^d` while no squeeze is measured yet, and the weight shared by σ_i (36)
-//! instead of in thirds. Measured through the whole system (stepped clock) the mirrors' torque
-//! stepped by 14 % of the joint limit in one cycle when the law started (the bound is 5 %; the
-//! old plant hold did not carry the ball either, so its weight share stepped in too). The
+//! instead of in thirds. At rest at the origin the law's first torque differs from the hold by
+//! 52 % of the joint limit on the worst joint (`ve::tests`, mostly the squeeze); through the
+//! whole system, before this hand-over, the recorded command stepped by 14 % of the limit in
+//! one cycle when the law started (the bound is 5 %; the plant's hold then did not carry the
+//! ball either, so its weight share stepped in too). The
 //! sliding surface is not the cause: the law engages with `X_d` = the ball's position and
 //! `Ẋ_d = 0`, so s_p is the ball's velocity, ≈ 0. The sliding-mode law has no integrator to
 //! preload (the usual bumpless transfer of a PI law), so the start is a hand-over of the output
@@ -24,11 +26,14 @@
 //! **Torque-rate bound during the hand-over.** Per cycle,
 //! `|Δτ| ≤ max ẇ · dt · |τ_law − τ_hold| + |Δτ_law| + |Δτ_hold|` with `max ẇ = 1.5 / T_h`; with
 //! both torques within the joint limit τ_max, the hand-over's own part is at most
-//! `1.5 / 0.5 s × 1 ms × 2 τ_max = 0.6 %` of the limit per cycle, far below the 5 % bound of the
-//! report (`tandem report`'s `torque_step_bound_ratio`).
+//! `1.5 / 0.1 s × 1 ms × 2 τ_max = 3 %` of the limit per cycle, below the 5 % bound of the report
+//! (`tandem report`'s `torque_step_bound_ratio`); with the 52 % difference measured at rest it is
+//! 0.8 %.
 
-/// Hand-over time T_h, s: the site runtime's activation ramp (`site::RAMP_S`) is 0.5 s too.
-pub const HANDOVER_S: f64 = 0.5;
+/// Hand-over time T_h, s: short, because while the law is only partly applied the plant's hold
+/// does not resist the fixture (a re-activation after a stall would let it pull the ball), and
+/// long enough for the bound below.
+pub const HANDOVER_S: f64 = 0.1;
 
 /// Progress of the hand-over since the last activation.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -84,14 +89,14 @@ mod tests {
         let mut last = blend(hold, law, h.next(1e-3));
         assert_eq!(last, hold, "the first cycle applies exactly the hold");
         let mut worst: f64 = 0.0;
-        for _ in 0..1000 {
+        for _ in 0..200 {
             let tau = blend(hold, law, h.next(1e-3));
             worst = worst.max((tau - last).abs());
             last = tau;
         }
         assert!(h.done() && last == law);
-        // max ẇ · dt · |law − hold| = 1.5 / 0.5 × 1e-3 × 1.0
-        assert!(worst <= 3e-3 + 1e-12, "{worst}");
+        // max ẇ · dt · |law − hold| = 1.5 / 0.1 × 1e-3 × 1.0
+        assert!(worst <= 1.5e-2 + 1e-12, "{worst}");
         // a bad dt holds
         h.restart();
         h.next(f64::NAN);

@@ -456,7 +456,7 @@ mod tests {
         }
         eprintln!("largest step with the hand-over: {worst:.4} of the limit");
         assert!(c.handed_over());
-        assert!(worst <= 0.01, "step {worst}");
+        assert!(worst <= 0.02, "step {worst}");
         assert!((ve.ball - params.point(0)).norm() < 1e-3, "ball {:?}", ve.ball);
     }
 
