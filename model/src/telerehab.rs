@@ -245,7 +245,11 @@ impl Mirrors {
         qd: &Vector3<f64>,
         damping: f64,
     ) -> Vector3<f64> {
-        let share = Vector3::new(0.0, 0.0, p.ball_mass_kg * p.gravity / layout::MIRRORS as f64);
+        let share = Vector3::new(
+            0.0,
+            0.0,
+            p.ball_mass_kg * p.gravity / layout::MIRRORS as f64,
+        );
         self.phantom.gravity_torque(q) + self.jacobian(i, q).transpose() * share - qd * damping
     }
 }
@@ -534,9 +538,8 @@ mod tests {
         });
         let p = ve.params;
         for _ in 0..20_000 {
-            let tau: [Vector3<f64>; 3] = core::array::from_fn(|i| {
-                ve.mirrors.hold_torque(&p, i, &ve.q[i], &ve.qd[i], 0.02)
-            });
+            let tau: [Vector3<f64>; 3] =
+                core::array::from_fn(|i| ve.mirrors.hold_torque(&p, i, &ve.q[i], &ve.qd[i], 0.02));
             ve.step(&tau, 1e-4);
         }
         assert!((ve.ball - p.point(0)).norm() < 1e-3, "ball {:?}", ve.ball);

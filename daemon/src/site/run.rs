@@ -277,7 +277,10 @@ impl Site {
                 EndpointKind::Device => (
                     format!(
                         "device[{}] {:?}",
-                        dep.devices.iter().position(|d| d.name == j.name).unwrap_or(0),
+                        dep.devices
+                            .iter()
+                            .position(|d| d.name == j.name)
+                            .unwrap_or(0),
                         j.name
                     ),
                     format!("tandem-shim --device {}", j.name),
@@ -285,7 +288,10 @@ impl Site {
                 EndpointKind::Plant => (
                     format!(
                         "plant[{}] {:?}",
-                        dep.plants.iter().position(|p| p.name == j.name).unwrap_or(0),
+                        dep.plants
+                            .iter()
+                            .position(|p| p.name == j.name)
+                            .unwrap_or(0),
                         j.name
                     ),
                     format!("tandem-plant --plant {}", j.name),
@@ -573,7 +579,8 @@ impl CycleTask for Site {
         if self.mismatch.is_some() {
             return LoopControl::Stop;
         }
-        let since_start_s = c.now_ns.saturating_sub(self.start_ns.unwrap_or(c.now_ns)) as f64 * 1e-9;
+        let since_start_s =
+            c.now_ns.saturating_sub(self.start_ns.unwrap_or(c.now_ns)) as f64 * 1e-9;
         if self.startup.due(since_start_s) {
             self.report_silent();
         }

@@ -240,6 +240,9 @@ fn bad_telerehab_files_fail_naming_the_field() {
             .unwrap()
             .retain(|s| s["site"].as_str() != Some("trainee"));
     });
-    check_fails(&cfg, "device = no device with site = \"trainee\", task = \"primary\"");
+    check_fails(
+        &cfg,
+        "device = no device with site = \"trainee\", task = \"primary\"",
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

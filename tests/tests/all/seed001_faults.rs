@@ -183,8 +183,12 @@ fn seed001_operator_missing_or_killed_holds_the_exercise_and_resumes() {
             && o.status(TRAINEE).is_some()
     });
     let origin = [0.0, 0.0, 0.0];
-    let (ball_moved, therapist_moved, _, _) =
-        watch(&mut obs, Duration::from_millis(2500), origin, "therapist-phantom");
+    let (ball_moved, therapist_moved, _, _) = watch(
+        &mut obs,
+        Duration::from_millis(2500),
+        origin,
+        "therapist-phantom",
+    );
     assert!(
         therapist_moved > 0.01,
         "the therapist moves ({therapist_moved} rad)"
@@ -195,7 +199,11 @@ fn seed001_operator_missing_or_killed_holds_the_exercise_and_resumes() {
         ball_moved * 1e3
     );
     assert!(obs.site_safe(TRAINEE), "the trainee's site stays inactive");
-    assert_eq!(obs.teleop_up(VE), Some(false), "the VE waits for the trainee");
+    assert_eq!(
+        obs.teleop_up(VE),
+        Some(false),
+        "the VE waits for the trainee"
+    );
     let log = d.log(TRAINEE);
     assert!(
         log.contains("device[2] \"trainee-phantom\"") && log.contains("not announced"),

@@ -11,7 +11,10 @@ const SECS: f64 = 8.0;
 
 #[test]
 fn seed001_delayed_deployment_runs_at_1khz_without_cycle_allocations() {
-    let cfg = concat!(env!("CARGO_MANIFEST_DIR"), "/../config/telerehab-delay.toml");
+    let cfg = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../config/telerehab-delay.toml"
+    );
     let name = unique_name("s1wall");
     let out = tandem(&[
         "up",
@@ -33,7 +36,10 @@ fn seed001_delayed_deployment_runs_at_1khz_without_cycle_allocations() {
     for p in procs {
         let name = p["name"].as_str().unwrap();
         let s = &p["summary"];
-        assert_eq!(s["cycle_allocations"], 0, "{name} allocated in a cycle: {s:#}");
+        assert_eq!(
+            s["cycle_allocations"], 0,
+            "{name} allocated in a cycle: {s:#}"
+        );
         let cycles = s["cycles"].as_f64().unwrap();
         let overruns = s["overruns"].as_f64().unwrap();
         let dur = s["duration_s"].as_f64().unwrap();

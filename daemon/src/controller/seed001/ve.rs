@@ -396,7 +396,8 @@ mod tests {
         let hold = |ve: &VirtualEnv| -> [f64; 9] {
             core::array::from_fn(|j| {
                 let i = j / 3;
-                ve.mirrors.hold_torque(&ve.params, i, &ve.q[i], &ve.qd[i], damping)[j % 3]
+                ve.mirrors
+                    .hold_torque(&ve.params, i, &ve.q[i], &ve.qd[i], damping)[j % 3]
             })
         };
         let fresh_input = |ve: &VirtualEnv| {
@@ -448,8 +449,9 @@ mod tests {
                 worst = worst.max((applied[j] - last[j]).abs() / lim);
             }
             last = applied;
-            let tau: [Vector3<f64>; 3] =
-                core::array::from_fn(|i| Vector3::new(applied[3 * i], applied[3 * i + 1], applied[3 * i + 2]));
+            let tau: [Vector3<f64>; 3] = core::array::from_fn(|i| {
+                Vector3::new(applied[3 * i], applied[3 * i + 1], applied[3 * i + 2])
+            });
             for _ in 0..10 {
                 ve.step(&tau, 1e-4);
             }
@@ -457,7 +459,11 @@ mod tests {
         eprintln!("largest step with the hand-over: {worst:.4} of the limit");
         assert!(c.handed_over());
         assert!(worst <= 0.02, "step {worst}");
-        assert!((ve.ball - params.point(0)).norm() < 1e-3, "ball {:?}", ve.ball);
+        assert!(
+            (ve.ball - params.point(0)).norm() < 1e-3,
+            "ball {:?}",
+            ve.ball
+        );
     }
 
     #[test]

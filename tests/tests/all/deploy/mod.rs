@@ -119,7 +119,11 @@ impl Deployment {
         if !dep.links.is_empty() {
             order.push("tandem-relay".into());
         }
-        let mut sites: Vec<_> = dep.sites.iter().filter(|s| !dep.serves_nothing(s)).collect();
+        let mut sites: Vec<_> = dep
+            .sites
+            .iter()
+            .filter(|s| !dep.serves_nothing(s))
+            .collect();
         sites.sort_by_key(|s| dep.plants_at(&s.name).next().is_none());
         order.extend(sites.iter().map(|s| format!("tandemd-{}", s.name)));
         Self {
@@ -246,7 +250,9 @@ impl Deployment {
         let mut exits = Vec::new();
         let mut procs = std::mem::take(&mut self.procs);
         let order = &self.order;
-        procs.sort_by_key(|p| std::cmp::Reverse(order.iter().position(|n| *n == p.name).unwrap_or(0)));
+        procs.sort_by_key(|p| {
+            std::cmp::Reverse(order.iter().position(|n| *n == p.name).unwrap_or(0))
+        });
         for mut p in procs {
             // SAFETY: signalling our own child.
             unsafe { libc::kill(p.child.id() as i32, libc::SIGTERM) };
