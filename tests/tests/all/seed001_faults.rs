@@ -106,8 +106,8 @@ fn watch(
         let q = obs.stream(device).q;
         dev_max = dev_max.max(dist([q[0], q[1], q[2]], [q0[0], q0[1], q0[2]]));
         let m = trainee_mirror(obs);
-        for k in 0..3 {
-            mirror_max[k] = mirror_max[k].max((m[k] - m0[k]).abs());
+        for ((mx, a), b) in mirror_max.iter_mut().zip(m).zip(m0) {
+            *mx = mx.max((a - b).abs());
         }
         polls += 1;
         active_polls += u32::from(

@@ -142,13 +142,16 @@ impl Deployment {
         let (bin, extra): (&str, Vec<String>) = match name {
             "tandem-plant" => ("tandem-plant", vec![]),
             "tandem-relay" => ("tandem-relay", vec![]),
-            site if site.starts_with("tandemd-") => (
+            n if n.starts_with("tandemd-") => (
                 "tandemd",
-                vec!["--site".into(), site["tandemd-".len()..].into()],
+                vec!["--site".into(), n.trim_start_matches("tandemd-").into()],
             ),
-            plant if plant.starts_with("tandem-plant-") => (
+            n if n.starts_with("tandem-plant-") => (
                 "tandem-plant",
-                vec!["--plant".into(), plant["tandem-plant-".len()..].into()],
+                vec![
+                    "--plant".into(),
+                    n.trim_start_matches("tandem-plant-").into(),
+                ],
             ),
             shim => (
                 "tandem-shim",
