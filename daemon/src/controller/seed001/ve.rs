@@ -401,8 +401,10 @@ mod tests {
             })
         };
         let fresh_input = |ve: &VirtualEnv| {
-            let mut input = SiteIn::default();
-            input.dt_s = 1e-3;
+            let mut input = SiteIn {
+                dt_s: 1e-3,
+                ..Default::default()
+            };
             let mut st = tandem_ipc::JointState::zeroed();
             fill(ve, &mut st);
             input.plants[0].state = st;
