@@ -40,10 +40,10 @@ fn figure(out: &mut String, path: &str, missing: &mut Vec<String>) {
     match std::fs::read(path) {
         Ok(bytes) => {
             let b64 = base64::engine::general_purpose::STANDARD.encode(bytes);
-            let _ = write!(
+            let _ = writeln!(
                 out,
                 "<figure><img alt=\"{n}\" src=\"data:image/png;base64,{b64}\">\
-                 <figcaption>{n}</figcaption></figure>\n",
+                 <figcaption>{n}</figcaption></figure>",
                 n = esc(&name)
             );
         }
