@@ -225,7 +225,42 @@ fn stop_process(p: &mut Proc) {
     }
 }
 
-use tandem_runtime::cleanup::{leftover_resources, remove_global_segment};
+use tandem_runtime::cleanup::{leftover_resources, live_nodes, remove_global_segment};
+
+/// Refuses to start a deployment whose processes already run (a second `up`, its services):
+/// names them with their pids and suggests `--name`. State left behind by processes that died
+/// is said, cleaned where it can be, and what is left is named with how to remove it.
+fn not_running(deployment: &str) -> Result<(), String> {
+    let live = live_nodes(deployment);
+    if !live.is_empty() {
+        let mut pids: Vec<i32> = live.iter().filter_map(|n| n.pid).collect();
+        pids.dedup();
+        let names: Vec<&str> = live.iter().map(|n| n.name.as_str()).collect();
+        return Err(format!(
+            "deployment {deployment} is already running: {} (pids {pids:?}); stop it first \
+             (`systemctl stop 'tandem*'`, or Ctrl-C / `kill {}` for a `tandem up`), or start \
+             this one under another name with `--name {deployment}-2`",
+            names.join(", "),
+            pids.iter()
+                .map(i32::to_string)
+                .collect::<Vec<_>>()
+                .join(" ")
+        ));
+    }
+    // nothing alive: the global segment iceoryx2 keeps goes; dead nodes' files are removed by
+    // the first process that opens its ports
+    remove_global_segment(deployment);
+    let left = leftover_resources(deployment);
+    if !left.is_empty() {
+        eprintln!(
+            "note: deployment {deployment}: {} file(s) left behind by processes that died \
+             (removed as the new processes start; by hand: rm {})",
+            left.len(),
+            left.join(" ")
+        );
+    }
+    Ok(())
+}
 
 fn direction(s: Option<&tandem_relay::summary::Summary>, link: &str) -> Option<DirectionReport> {
     let h = s?.extra.kind.link(link)?;
@@ -285,6 +320,7 @@ pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
         None => embedded_default_dir()?,
     };
     crate::check::validate_sections(&dep, &dir)?;
+    not_running(&dep.name)?;
     let bins = bin_dir(opts)?;
     let file = dir.join(format!(".tandem-{}-{}.toml", dep.name, std::process::id()));
     std::fs::write(&file, &text).map_err(|e| format!("cannot write {}: {e}", file.display()))?;

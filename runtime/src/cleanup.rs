@@ -75,6 +75,46 @@ pub fn remove_global_segment(deployment: &str) {
     remove_global_segment_now(deployment);
 }
 
+/// A node of the deployment whose process is alive.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LiveNode {
+    /// The node's name without the deployment (tandem names its nodes `<deployment>/<process>`,
+    /// this is the process, e.g. `tandemd-local`).
+    pub name: String,
+    /// The process that owns it.
+    pub pid: Option<i32>,
+}
+
+/// The deployment's iceoryx2 nodes whose process is alive: another `tandem up`, its systemd
+/// services, a test. Empty when none are, or when the nodes cannot be listed.
+pub fn live_nodes(deployment: &str) -> Vec<LiveNode> {
+    let Ok(dep) = tandem_ipc::DeploymentName::new(deployment) else {
+        return Vec::new();
+    };
+    let Ok(config) = tandem_ipc::ServiceNames::new(dep).iceoryx_config() else {
+        return Vec::new();
+    };
+    let mine = format!("{deployment}/");
+    let mut live = Vec::new();
+    let _ = iceoryx2::node::Node::<crate::ports::Svc>::list(&config, |n| {
+        if let iceoryx2::node::NodeState::Alive(v) = &n {
+            use iceoryx2::node::NodeView as _;
+            live.push(LiveNode {
+                name: v
+                    .details()
+                    .as_ref()
+                    .map_or("(unnamed)", |d| d.name().as_str())
+                    .trim_start_matches(mine.as_str())
+                    .to_owned(),
+                pid: v.id().pid::<crate::ports::Svc>().ok().map(|p| p.value()),
+            });
+        }
+        iceoryx2::prelude::CallbackProgression::Continue
+    });
+    live.sort_by_key(|n| (n.pid, n.name.clone()));
+    live
+}
+
 /// iceoryx2 files carrying the deployment's prefix, in `/dev/shm` and (up to four directories
 /// deep) iceoryx2's root; sorted.
 pub fn leftover_resources(deployment: &str) -> Vec<String> {

@@ -2,6 +2,7 @@
 //! iceoryx2 shared memory. Tests run two at a time (the default of 2 test threads on this 2-core
 //! machine); every deployment gets a unique name, so tests never share a resource.
 
+mod already_running;
 mod bad_input;
 #[path = "../../../fuzz/src/bodies.rs"]
 mod bodies;
