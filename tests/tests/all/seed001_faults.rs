@@ -132,9 +132,12 @@ fn holds(obs: &mut Observer, label: &str) -> f64 {
     // cycle gap of the VE process longer than the plant timeout (its stall rule) re-activates
     // its law, whose hand-over from the plant's hold lets the fixture pull the ball by ~2 mm
     // before the law has it again (seen in this test)
+    // window 3 s: the script is a 4 s minimum-jerk move there and back with a 0.6 s dwell at
+    // the origin; a 1.5 s window centred on a turnaround sees the handle move ~2 mm at most
+    // (0.0098 rad in a CI failure of 2026-12-23), a 3 s window at least ~8 mm wherever it falls
     let at = ball(obs);
     let (ball_moved, therapist_moved, mirror_moved, survivors) =
-        watch(obs, Duration::from_millis(1500), at, "therapist-phantom");
+        watch(obs, Duration::from_millis(3000), at, "therapist-phantom");
     assert!(
         therapist_moved > 0.01,
         "{label}: the therapist's handle should keep moving (joints moved {therapist_moved} rad)"
