@@ -23,6 +23,61 @@ pub fn send(deployment: &str, command: u32, reason: &str) -> Result<(), tandem_r
     Ok(())
 }
 
+/// How long `tandem dump` waits for the flight recorder's answer: its trigger waits the
+/// post-trigger time (2 s by default) before it writes, and writing 30 s takes a few seconds.
+const DUMP_WAIT: std::time::Duration = std::time::Duration::from_secs(30);
+
+/// `tandem dump`: asks the deployment's flight recorder to write its ring now and waits until
+/// its status counts the dump; returns the dump's number. A deployment without a flight
+/// recorder is an error that says how to run one.
+pub fn dump(deployment: &str, reason: &str) -> Result<u64, tandem_runtime::Error> {
+    let mut w = crate::status::Watch::open(deployment)?;
+    // the recorder's status: extra[3] dumps written, extra[4] 1 while a flight recorder
+    let dumps = |w: &crate::status::Watch| {
+        w.seen()
+            .get("tandem-record")
+            .map(|s| (s.status.extra[3] as u64, s.status.extra[4] == 1.0))
+    };
+    let t = std::time::Instant::now();
+    let before = loop {
+        w.poll();
+        match dumps(&w) {
+            Some((n, true)) => break n,
+            Some((_, false)) => {
+                return Err(format!(
+                    "deployment {deployment}: its tandem-record is no flight recorder; run \
+                     `tandem up --flight DIR` (or `tandem-record --flight-dir DIR`)"
+                )
+                .into())
+            }
+            None => {}
+        }
+        if t.elapsed() > std::time::Duration::from_secs(2) {
+            return Err(format!(
+                "deployment {deployment}: no tandem-record publishes status; run the flight \
+                 recorder with `tandem up --flight DIR` (or `tandem-record --flight-dir DIR`)"
+            )
+            .into());
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    send(deployment, tandem_ipc::control_command::DUMP, reason)?;
+    let t = std::time::Instant::now();
+    while t.elapsed() < DUMP_WAIT {
+        w.poll();
+        if let Some((n, _)) = dumps(&w).filter(|(n, _)| *n > before) {
+            return Ok(n);
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    Err(format!(
+        "deployment {deployment}: the flight recorder did not write a dump within {} s (its \
+         log says why)",
+        DUMP_WAIT.as_secs()
+    )
+    .into())
+}
+
 /// Parses a duration in ms: `80ms`, `0.08s`, `80` (ms).
 pub fn parse_ms(s: &str) -> Result<f64, String> {
     let t = s.trim();

@@ -4,6 +4,7 @@ pub mod check;
 pub mod control;
 pub mod export;
 pub mod lockstep;
+pub mod outcome;
 pub mod report;
 pub mod soak;
 pub mod status;

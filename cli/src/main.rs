@@ -3,9 +3,9 @@
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 use tandem_cli::{check, control, export, report, soak, status, up};
 
 #[derive(Parser)]
@@ -47,6 +47,19 @@ enum Cmd {
         /// deployment in lockstep by simulated time, as fast as it goes; --duration is simulated).
         #[arg(long, value_name = "wall|stepped")]
         clock: Option<String>,
+        /// Run the flight recorder: the last 30 s of every channel, written to an MCAP file in
+        /// DIR on an e-stop, a watchdog trip, a process death or stall, or `tandem dump`.
+        #[arg(long, value_name = "DIR")]
+        flight: Option<PathBuf>,
+    },
+    /// Ask a running deployment's flight recorder to write its ring to a file now.
+    Dump {
+        /// Deployment name.
+        #[arg(long, default_value = "door-opening-delay")]
+        deployment: String,
+        /// Why (goes into the file's metadata).
+        #[arg(long, default_value = "tandem dump")]
+        reason: String,
     },
     /// Export a recording: the channels with their counts (--list), or one channel as CSV.
     Export {
@@ -241,6 +254,7 @@ fn run(cli: Cli) -> Result<bool, tandem_runtime::Error> {
             record,
             record_split,
             clock,
+            flight,
         } => {
             let stop = stop_flag()?;
             let opts = up::UpOptions {
@@ -251,6 +265,7 @@ fn run(cli: Cli) -> Result<bool, tandem_runtime::Error> {
                 record,
                 record_split_s: record_split,
                 clock,
+                flight,
             };
             let report = up::up(&opts, &stop)?;
             if as_json {
@@ -358,20 +373,32 @@ fn run(cli: Cli) -> Result<bool, tandem_runtime::Error> {
             deployment,
             json: as_json,
             watch,
-        } => loop {
-            let snap = status::snapshot(&deployment, Duration::from_millis(300))?;
-            if as_json {
-                println!("{}", json(&snap)?);
+        } => {
+            if !watch || as_json {
+                let snap = status::snapshot(&deployment, Duration::from_millis(300))?;
+                if as_json {
+                    println!("{}", json(&snap)?);
+                } else {
+                    print!("{}", status::render(&snap));
+                }
                 return Ok(true);
             }
-            if watch {
-                print!("\x1b[2J\x1b[H");
+            let stop = stop_flag()?;
+            let mut w = status::Watch::open(&deployment)?;
+            let mut next = Instant::now();
+            while !stop.load(Ordering::Relaxed) {
+                w.poll();
+                if Instant::now() >= next {
+                    // home, draw, clear to the end of the screen: no flicker
+                    let screen = status::render_watch(&deployment, &w, Instant::now());
+                    print!("\x1b[H{}\x1b[J", screen.replace('\n', "\x1b[K\n"));
+                    std::io::Write::flush(&mut std::io::stdout())?;
+                    next += Duration::from_millis(500);
+                }
+                std::thread::sleep(Duration::from_millis(20));
             }
-            print!("{}", status::render(&snap));
-            if !watch {
-                return Ok(true);
-            }
-        },
+            Ok(true)
+        }
         Cmd::Model {
             robot,
             q,
@@ -426,6 +453,11 @@ fn run(cli: Cli) -> Result<bool, tandem_runtime::Error> {
             let jitter = jitter.as_deref().map(control::parse_ms).transpose()?;
             let msg = control::relay_set(&deployment, &link, delay, jitter, loss)?;
             println!("relay of {deployment}: {msg}");
+            Ok(true)
+        }
+        Cmd::Dump { deployment, reason } => {
+            let n = control::dump(&deployment, &reason)?;
+            println!("{deployment}: the flight recorder wrote dump {n} (its log and summary name the file)");
             Ok(true)
         }
         Cmd::Reset { deployment } => {

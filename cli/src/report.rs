@@ -9,7 +9,7 @@
 
 pub mod html;
 mod plot;
-mod seed000;
+pub(crate) mod seed000;
 mod seed001;
 mod seed003;
 mod seed003_compare;

@@ -399,6 +399,7 @@ pub fn soak(
         record: Some(record),
         record_split_s: Some(opts.split_s),
         clock: None,
+        flight: None,
     };
     let stop_up = Arc::clone(&stop);
     let runner = std::thread::spawn(move || up::up(&up_opts, &stop_up));

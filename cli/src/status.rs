@@ -1,5 +1,7 @@
 //! `tandem status`: a live view of a running deployment, from the status service every process
-//! publishes at ~10 Hz.
+//! publishes at ~10 Hz. `--watch` keeps one subscriber open ([`Watch`]) and redraws a table
+//! with each process's measured rate, overruns and faults, the processes that went silent, and
+//! the relay's measured link delays.
 
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -26,6 +28,9 @@ pub struct ProcessStatus {
     pub compute_p99_us: f64,
     pub input_age_p99_ms: f64,
     pub extra: [f64; 8],
+    /// The sender's stamp of this record, ns.
+    #[serde(skip)]
+    pub stamp_ns: u64,
 }
 
 fn from_record(s: &Status) -> ProcessStatus {
@@ -46,6 +51,7 @@ fn from_record(s: &Status) -> ProcessStatus {
         compute_p99_us: s.compute_p99_ns as f64 * 1e-3,
         input_age_p99_ms: s.input_age_p99_ns as f64 * 1e-6,
         extra: s.extra,
+        stamp_ns: s.header.stamp_ns,
     }
 }
 
@@ -54,20 +60,163 @@ pub fn snapshot(
     deployment: &str,
     window: Duration,
 ) -> Result<Vec<ProcessStatus>, tandem_runtime::Error> {
-    let ports = Ports::open(deployment, &format!("tandem-status-{}", std::process::id()))?;
-    let sub = ports.subscriber::<Status>(&ports.names.status()?, ChannelKind::Shared)?;
-    let mut latest: BTreeMap<String, ProcessStatus> = BTreeMap::new();
+    let mut w = Watch::open(deployment)?;
     let t = Instant::now();
     while t.elapsed() < window {
-        drain(&sub, |s| {
-            if s.header.is_valid() {
-                let p = from_record(s);
-                latest.insert(p.process.clone(), p);
-            }
-        });
+        w.poll();
         std::thread::sleep(Duration::from_millis(20));
     }
-    Ok(latest.into_values().collect())
+    Ok(w.latest().cloned().collect())
+}
+
+/// A process seen by a [`Watch`].
+#[derive(Debug, Clone)]
+pub struct Seen {
+    pub status: ProcessStatus,
+    /// When its newest record arrived here.
+    pub at: Instant,
+    /// Cycles per second between its two newest records.
+    pub rate_hz: Option<f64>,
+}
+
+/// A status subscriber kept open across refreshes.
+pub struct Watch {
+    // the node must outlive the subscriber
+    sub: tandem_runtime::ports::Sub<Status>,
+    _ports: Ports,
+    seen: BTreeMap<String, Seen>,
+}
+
+/// A process whose newest record is older than this is shown as silent.
+pub const SILENT_AFTER: Duration = Duration::from_secs(1);
+
+impl Watch {
+    pub fn open(deployment: &str) -> Result<Self, tandem_runtime::Error> {
+        let ports = Ports::open(deployment, &format!("tandem-status-{}", std::process::id()))?;
+        let sub = ports.subscriber::<Status>(&ports.names.status()?, ChannelKind::Shared)?;
+        Ok(Self {
+            sub,
+            _ports: ports,
+            seen: BTreeMap::new(),
+        })
+    }
+
+    /// Takes every record that arrived; returns how many.
+    pub fn poll(&mut self) -> u64 {
+        let seen = &mut self.seen;
+        drain(&self.sub, |s| {
+            if !s.header.is_valid() {
+                return;
+            }
+            let p = from_record(s);
+            let now = Instant::now();
+            match seen.get_mut(&p.process) {
+                Some(e) if p.stamp_ns > e.status.stamp_ns => {
+                    let dt = (p.stamp_ns - e.status.stamp_ns) as f64 * 1e-9;
+                    // a restarted process counts from 0 again: no rate from that pair
+                    e.rate_hz = (p.cycles >= e.status.cycles)
+                        .then(|| (p.cycles - e.status.cycles) as f64 / dt);
+                    e.status = p;
+                    e.at = now;
+                }
+                Some(_) => {}
+                None => {
+                    seen.insert(
+                        p.process.clone(),
+                        Seen {
+                            status: p,
+                            at: now,
+                            rate_hz: None,
+                        },
+                    );
+                }
+            }
+        })
+    }
+
+    /// The newest record of every process seen, by name.
+    pub fn latest(&self) -> impl Iterator<Item = &ProcessStatus> {
+        self.seen.values().map(|s| &s.status)
+    }
+
+    /// Every process seen, by name.
+    pub fn seen(&self) -> &BTreeMap<String, Seen> {
+        &self.seen
+    }
+}
+
+fn state_label(p: &ProcessStatus) -> &'static str {
+    if p.estop {
+        "ESTOP"
+    } else if p.safe_state {
+        "SAFE"
+    } else {
+        match p.lifecycle {
+            tandem_ipc::lifecycle::ACTIVE => "active",
+            tandem_ipc::lifecycle::INACTIVE => "inact",
+            _ => "-",
+        }
+    }
+}
+
+/// The `--watch` screen: per process its state, measured rate, overruns, faults (watchdog
+/// trips), rejected samples and period error; a process silent for [`SILENT_AFTER`] is marked
+/// so (killed, stalled or stopped); then the relay's measured link delays.
+pub fn render_watch(deployment: &str, w: &Watch, now: Instant) -> String {
+    use std::fmt::Write;
+    let mut s = format!(
+        "deployment {deployment}: {} processes (Ctrl-C to quit)\n\n{:<30} {:>7} {:>8} {:>10} {:>8} {:>6} {:>8} {:>8}\n",
+        w.seen.len(),
+        "process",
+        "state",
+        "rate Hz",
+        "cycles",
+        "overruns",
+        "faults",
+        "rejected",
+        "p99 µs"
+    );
+    for (name, e) in &w.seen {
+        let p = &e.status;
+        let age = now.saturating_duration_since(e.at);
+        let state = if age > SILENT_AFTER {
+            "SILENT"
+        } else {
+            state_label(p)
+        };
+        let rate = match e.rate_hz {
+            Some(r) if age <= SILENT_AFTER => format!("{r:.0}"),
+            _ => "-".into(),
+        };
+        let _ = write!(
+            s,
+            "{name:<30} {state:>7} {rate:>8} {:>10} {:>8} {:>6} {:>8} {:>8.0}",
+            p.cycles, p.overruns, p.watchdog_trips, p.samples_rejected, p.period_err_p99_us,
+        );
+        if age > SILENT_AFTER {
+            let _ = write!(s, "   (no status for {:.1} s)", age.as_secs_f64());
+        }
+        s.push('\n');
+    }
+    if w.seen.is_empty() {
+        s.push_str("(no process of this deployment is publishing status)\n");
+    }
+    if let Some(r) = w.seen.get("tandem-relay") {
+        // the relay's status: extra[0..2] measured p50 of links 0 and 1, extra[2..4] queues
+        let x = r.status.extra;
+        s.push_str("\nlinks (relay, measured one-way delay p50):\n");
+        for i in 0..2 {
+            if x[i] > 0.0 || x[i + 2] > 0.0 {
+                let _ = writeln!(
+                    s,
+                    "  link[{i}]  {:>8.2} ms   queue {:>5.0} samples",
+                    x[i],
+                    x[i + 2]
+                );
+            }
+        }
+    }
+    s
 }
 
 /// A table of the snapshot.
@@ -87,17 +236,7 @@ pub fn render(v: &[ProcessStatus]) -> String {
         "max µs"
     );
     for p in v {
-        let state = if p.estop {
-            "ESTOP"
-        } else if p.safe_state {
-            "SAFE"
-        } else {
-            match p.lifecycle {
-                tandem_ipc::lifecycle::ACTIVE => "active",
-                tandem_ipc::lifecycle::INACTIVE => "inact",
-                _ => "-",
-            }
-        };
+        let state = state_label(p);
         let _ = writeln!(
             s,
             "{:<22} {:>6} {:>9} {:>8} {:>9} {:>8} {:>6} {:>9.0} {:>9.0} {:>9.0}",

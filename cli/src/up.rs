@@ -39,6 +39,8 @@ pub struct UpOptions {
     pub record: Option<PathBuf>,
     /// With `record`: start a new file every this many seconds (`tandem-record --split-s`).
     pub record_split_s: Option<f64>,
+    /// Run the flight recorder (`tandem-record --flight-dir`): dumps go to this directory.
+    pub flight: Option<PathBuf>,
 }
 
 /// One supervised process in the report.
@@ -88,6 +90,10 @@ pub struct UpReport {
     pub recording: Option<String>,
     /// The stepped run (`clock = "stepped"`): ticks, simulated and wall time, failure.
     pub lockstep: Option<crate::lockstep::LockstepReport>,
+    /// What the task came to, one line per task, by each site's scheme.
+    pub outcome: Vec<crate::outcome::OutcomeLine>,
+    /// The seed-000 task errors measured live (a seed-000 deployment with an operator site).
+    pub seed000_errors: Option<crate::outcome::Seed000Errors>,
     /// Every process exited 0 with a summary, none early, none killed.
     pub ok: bool,
 }
@@ -328,12 +334,21 @@ pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
     let duration = opts.duration_s.or(dep.duration_s);
     let record = opts.record.as_deref().map(|p| record_path(p, &dep.name));
     let split = opts.record_split_s;
-    let result = run_processes(&dep, &bins, &cfg, duration, stop, record.as_deref(), split);
+    let rec = RecorderPlan {
+        out: record.as_deref(),
+        split_s: split,
+        flight: opts.flight.as_deref(),
+    };
+    let observer = crate::outcome::Observer::start(&dep, &dir);
+    let result = run_processes(&dep, &bins, &cfg, duration, stop, &rec);
+    let seed000 = observer.finish();
     let _ = std::fs::remove_file(&file);
-    if opts.config.is_none() {
-        let _ = std::fs::remove_dir_all(&dir);
-    }
-    let (mut procs, elapsed, lockstep) = result?;
+    let cleanup = || {
+        if opts.config.is_none() {
+            let _ = std::fs::remove_dir_all(&dir);
+        }
+    };
+    let (mut procs, elapsed, lockstep) = result.inspect_err(|_| cleanup())?;
     let summaries: Vec<ProcessReport> = procs
         .iter_mut()
         .map(|p| {
@@ -350,6 +365,9 @@ pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
             }
         })
         .collect();
+    let all: Vec<Option<&Summary>> = summaries.iter().map(|p| p.summary.as_ref()).collect();
+    let outcome = crate::outcome::lines(&dep, &dir, &all, seed000.as_ref());
+    cleanup();
     let relay = summaries
         .iter()
         .find(|p| p.name == "tandem-relay")
@@ -380,6 +398,8 @@ pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
         leftover_resources: leftover,
         lockstep,
         recording: record.map(|p| p.display().to_string()),
+        outcome,
+        seed000_errors: seed000,
         ok,
     })
 }
@@ -390,14 +410,13 @@ fn run_processes(
     cfg: &str,
     duration_s: Option<f64>,
     stop: &AtomicBool,
-    record: Option<&Path>,
-    split_s: Option<f64>,
+    rec: &RecorderPlan,
 ) -> Result<(Vec<Proc>, f64, Option<LockstepReport>), String> {
-    let mut stepped = Stepped::open(dep, record.is_some())?;
+    let mut stepped = Stepped::open(dep, rec.runs())?;
     let mut procs: Vec<Proc> = Vec::new();
     let start_all = |procs: &mut Vec<Proc>, stepped: &mut Option<Stepped>| -> Result<(), String> {
-        if let Some(out) = record {
-            start_recorder(procs, bins, cfg, out, split_s)?;
+        if rec.runs() {
+            start_recorder(procs, bins, cfg, rec, &dep.name)?;
             joined(procs, stepped)?;
         }
         for x in crate::lockstep::plan(dep) {
@@ -453,6 +472,16 @@ fn run_processes(
             std::thread::sleep(Duration::from_millis(10));
         }
     }
+    if rec.flight.is_some() && stepped.is_none() {
+        // the trips and silences of the stop that follows are no faults for the flight recorder
+        if let Err(e) = crate::control::send(
+            &dep.name,
+            tandem_ipc::control_command::STOPPING,
+            "tandem up stops",
+        ) {
+            tracing::warn!("cannot tell the flight recorder the stop: {e}");
+        }
+    }
     for p in procs.iter_mut().rev() {
         stop_process(p);
     }
@@ -498,25 +527,55 @@ const RECORDER_READY: Duration = Duration::from_secs(10);
 
 /// Starts `tandem-record` and waits until it has subscribed to every channel (it creates the
 /// file after), so the recording starts with the first sample of every process.
+/// What `tandem-record` does in a run: record to `out`, run the flight recorder, or both.
+struct RecorderPlan<'a> {
+    out: Option<&'a Path>,
+    split_s: Option<f64>,
+    flight: Option<&'a Path>,
+}
+
+impl RecorderPlan<'_> {
+    fn runs(&self) -> bool {
+        self.out.is_some() || self.flight.is_some()
+    }
+}
+
 fn start_recorder(
     procs: &mut Vec<Proc>,
     bins: &Path,
     cfg: &str,
-    out: &Path,
-    split_s: Option<f64>,
+    rec: &RecorderPlan,
+    deployment: &str,
 ) -> Result<(), String> {
-    let _ = std::fs::remove_file(out);
-    let out_s = out.display().to_string();
-    let split = split_s.map(|s| s.to_string());
-    let mut args = vec!["--config", cfg, "--out", &out_s];
-    if let Some(s) = &split {
-        args.extend(["--split-s", s]);
+    let mut args: Vec<String> = vec!["--config".into(), cfg.into()];
+    // what the recorder writes once it has subscribed to every channel
+    let ready = match (rec.out, rec.flight) {
+        (Some(out), _) => {
+            let _ = std::fs::remove_file(out);
+            out.to_path_buf()
+        }
+        (None, Some(dir)) => tandem_recorder::flight::armed_path(dir, deployment),
+        (None, None) => return Ok(()),
+    };
+    if let Some(out) = rec.out {
+        args.extend(["--out".into(), out.display().to_string()]);
     }
+    if let Some(s) = rec.split_s {
+        args.extend(["--split-s".into(), s.to_string()]);
+    }
+    if let Some(dir) = rec.flight {
+        let _ = std::fs::remove_file(&ready);
+        args.extend(["--flight-dir".into(), dir.display().to_string()]);
+    }
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
     procs.push(spawn(&bins.join("tandem-record"), "tandem-record", &args)?);
     let t = Instant::now();
-    while !out.exists() {
+    while !ready.exists() {
         if procs.last_mut().is_some_and(poll_exit) || t.elapsed() > RECORDER_READY {
-            return Err(format!("tandem-record did not start recording to {out_s}"));
+            return Err(format!(
+                "tandem-record did not start ({} never appeared)",
+                ready.display()
+            ));
         }
         std::thread::sleep(Duration::from_millis(10));
     }
@@ -606,6 +665,12 @@ pub fn render(r: &UpReport) -> String {
             "left-over shared-memory resources: {:?}",
             r.leftover_resources
         );
+    }
+    if !r.outcome.is_empty() {
+        let _ = writeln!(s, "outcome:");
+        for l in &r.outcome {
+            let _ = writeln!(s, "  {:<16} {}", l.task, l.text);
+        }
     }
     s
 }

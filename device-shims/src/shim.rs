@@ -9,6 +9,7 @@
 use crate::driver::{Driver, DriverError};
 use tandem_ipc::{flags, JointCommand, JointState, Limits, Validate, MAX_JOINTS};
 use tandem_runtime::ports::{drain, publish, ChannelKind, PortError, Ports, Pub, Sub};
+use tandem_runtime::status::StatusReporter;
 use tandem_runtime::watchdog::{Admit, CommandWatchdog};
 use tandem_runtime::{Cycle, CycleTask, LoopControl, LoopMetrics};
 
@@ -130,6 +131,8 @@ pub struct Shim<D: Driver> {
     pub input: CommandInput,
     seq: u64,
     pub counters: ShimCounters,
+    /// The ~10 Hz health record (`tandem status`), published in housekeeping.
+    pub status: StatusReporter,
 }
 
 impl<D: Driver> Shim<D> {
@@ -160,7 +163,12 @@ impl<D: Driver> Shim<D> {
                 ChannelKind::Command,
             )
             .map_err(e)?;
+        let mut status =
+            StatusReporter::open(ports, &format!("tandem-shim-{}", cfg.device), cfg.source_id)
+                .map_err(e)?;
+        status.record.lifecycle = tandem_ipc::lifecycle::ACTIVE;
         Ok(Self {
+            status,
             driver,
             cfg,
             descriptor_pub: desc_pub,
@@ -217,9 +225,23 @@ impl<D: Driver> CycleTask for Shim<D> {
         LoopControl::Continue
     }
 
-    /// Re-announces the descriptor at 10 Hz: a controller that starts (or restarts) after the
-    /// shim learns the device's limits within 100 ms.
-    fn housekeeping(&mut self, c: &Cycle, _m: &mut LoopMetrics, _overruns: u64) -> LoopControl {
+    /// Publishes the status record and re-announces the descriptor at 10 Hz: a controller that
+    /// starts (or restarts) after the shim learns the device's limits within 100 ms.
+    ///
+    /// Status `extra[]`: `[0]` safe-state entries, `[1]` commands rejected, `[2]` commands
+    /// clamped to the torque limits, `[3]` the largest resume torque ratio |τ|/τ_max.
+    fn housekeeping(&mut self, c: &Cycle, m: &mut LoopMetrics, overruns: u64) -> LoopControl {
+        let r = &mut self.status.record;
+        r.state_flags = if self.input.watchdog.in_safe() {
+            flags::SAFE_STATE
+        } else {
+            0
+        };
+        r.extra[0] = self.counters.safe_entries as f64;
+        r.extra[1] = self.counters.commands_rejected as f64;
+        r.extra[2] = self.counters.torques_clamped as f64;
+        r.extra[3] = self.input.resume_torque_ratio_max;
+        self.status.publish(c.now_ns, m, overruns);
         self.descriptor.header.seq += 1;
         self.descriptor.header.stamp_ns = c.now_ns;
         publish(&self.descriptor_pub, &self.descriptor);

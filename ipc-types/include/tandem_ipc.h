@@ -128,6 +128,18 @@
 #define tandem_RESET 2
 
 /**
+ * Write the flight recorder's ring to a file now (`tandem dump`); sites ignore it.
+ */
+#define tandem_DUMP 3
+
+/**
+ * An orderly stop of the whole deployment begins (`tandem up` at its end): the watchdog
+ * trips and silent processes that follow are the stop, not faults, for the flight
+ * recorder; sites ignore it.
+ */
+#define tandem_STOPPING 4
+
+/**
  * Common header of every payload.
  */
 struct tandem_Header {

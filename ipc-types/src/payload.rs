@@ -296,6 +296,12 @@ pub mod control_command {
     pub const ESTOP: u32 = 1;
     /// Clear a latched e-stop.
     pub const RESET: u32 = 2;
+    /// Write the flight recorder's ring to a file now (`tandem dump`); sites ignore it.
+    pub const DUMP: u32 = 3;
+    /// An orderly stop of the whole deployment begins (`tandem up` at its end): the watchdog
+    /// trips and silent processes that follow are the stop, not faults, for the flight
+    /// recorder; sites ignore it.
+    pub const STOPPING: u32 = 4;
 }
 
 /// A control request (e-stop, reset), published by `tandem estop`/`tandem reset` or any process.

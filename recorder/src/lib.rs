@@ -8,6 +8,7 @@
 //! file's `tandem.recorder` metadata. [`read`] scans a recording back (export, report).
 
 pub mod channels;
+pub mod flight;
 pub mod json;
 pub mod process;
 pub mod read;

@@ -2,14 +2,15 @@
 //! channel of a deployment to MCAP until SIGTERM/SIGINT. No service thread; on the stepped
 //! clock it runs last in each tick ([`Phase::Record`]), so it reads every sample of the tick.
 
+use crate::flight::{Flight, FlightConfig};
 use crate::tap::{open_all, Backpressure, Tap, TapCounters};
-use crate::writer::{self, McapSink};
+use crate::writer::{self, McapSink, Outputs};
 use crate::{deployment_channels, ChannelSpec, Entry, DEFAULT_QUEUE};
 use clap::Parser;
 use crossbeam::queue::ArrayQueue;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 use tandem_ipc::source;
@@ -32,9 +33,20 @@ pub struct Args {
     /// Deployment file.
     #[arg(long)]
     config: PathBuf,
-    /// MCAP file to write.
+    /// MCAP file to write (the whole run).
+    #[arg(long, required_unless_present = "flight_dir")]
+    out: Option<PathBuf>,
+    /// Run the flight recorder: keep the last `--flight-s` seconds of every channel and write
+    /// them to a file in this directory on an e-stop, a watchdog trip, a process death or
+    /// stall, or `tandem dump`.
     #[arg(long)]
-    out: PathBuf,
+    flight_dir: Option<PathBuf>,
+    /// Seconds the flight recorder keeps.
+    #[arg(long, default_value_t = 30.0)]
+    flight_s: f64,
+    /// Seconds the flight recorder records after a trigger before it writes the file.
+    #[arg(long, default_value_t = 2.0)]
+    flight_post_s: f64,
     /// Stop after this many seconds (default: run until SIGTERM/SIGINT).
     #[arg(long)]
     duration: Option<f64>,
@@ -55,6 +67,9 @@ pub struct Recorder {
     high_water: usize,
     status: StatusReporter,
     backpressure: Backpressure,
+    /// Flight-recorder dumps written (by the writer thread).
+    dumps: Arc<AtomicU64>,
+    flight_armed: bool,
 }
 
 impl Recorder {
@@ -78,6 +93,8 @@ impl CycleTask for Recorder {
         e[0] = self.queue.len() as f64;
         e[1] = self.counters.queue_drops.iter().sum::<u64>() as f64;
         e[2] = self.high_water as f64;
+        e[3] = self.dumps.load(Ordering::Relaxed) as f64;
+        e[4] = f64::from(u8::from(self.flight_armed));
         self.status.publish(c.now_ns, m, overruns);
         LoopControl::Continue
     }
@@ -89,7 +106,7 @@ pub struct RecorderMain {
     args: Args,
     specs: Vec<ChannelSpec>,
     stepped: bool,
-    writer: Option<JoinHandle<McapSink>>,
+    writer: Option<JoinHandle<Outputs>>,
     done: Arc<AtomicBool>,
 }
 
@@ -147,16 +164,47 @@ impl Process for RecorderMain {
             ("name".to_owned(), dep.name.clone()),
             ("rate_hz".to_owned(), dep.rate_hz.to_string()),
         ]);
-        if let Some(parent) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
-            std::fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
-        }
         if let Some(s) = args.split_s.filter(|s| !(s.is_finite() && *s >= 1.0)) {
             return Err(format!("--split-s = {s}: at least 1 s").into());
         }
-        let sink = McapSink::create(&args.out, &self.specs, &meta, args.split_s)?;
+        let recording = match &args.out {
+            Some(out) => {
+                if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+                    std::fs::create_dir_all(parent)
+                        .map_err(|e| format!("{}: {e}", parent.display()))?;
+                }
+                Some(McapSink::create(out, &self.specs, &meta, args.split_s)?)
+            }
+            None => None,
+        };
+        let flight = match &args.flight_dir {
+            Some(dir) => {
+                if !(args.flight_post_s.is_finite() && args.flight_post_s >= 0.0) {
+                    return Err(
+                        format!("--flight-post-s = {}: 0 s or more", args.flight_post_s).into(),
+                    );
+                }
+                let mut cfg = FlightConfig::new(dir.clone(), args.flight_s);
+                cfg.post_s = args.flight_post_s;
+                let f = Flight::new(cfg, &self.specs, &meta, &dep.name)?;
+                tracing::info!(
+                    dir = %dir.display(),
+                    seconds = args.flight_s,
+                    ring_mib = f.ring_bytes() as f64 / 1048576.0,
+                    "flight recorder armed"
+                );
+                Some(f)
+            }
+            None => None,
+        };
+        let dumps = Arc::new(AtomicU64::new(0));
         let queue = Arc::new(ArrayQueue::new(args.queue));
         self.writer = Some(writer::spawn(
-            sink,
+            Outputs {
+                recording,
+                flight,
+                dumps: Arc::clone(&dumps),
+            },
             Arc::clone(&queue),
             Arc::clone(&self.done),
         )?);
@@ -175,6 +223,8 @@ impl Process for RecorderMain {
             } else {
                 Backpressure::Drop
             },
+            dumps,
+            flight_armed: args.flight_dir.is_some(),
         };
         rec.status.record.lifecycle = tandem_ipc::lifecycle::ACTIVE;
         Ok(rec)
@@ -190,7 +240,8 @@ impl Process for RecorderMain {
 
     fn running(&self, _: &Recorder, rt_report: &RtReport) {
         let channels = self.specs.len();
-        tracing::info!(out = %self.args.out.display(), channels, ?rt_report, "recording");
+        let out = self.args.out.as_ref().map(|p| p.display().to_string());
+        tracing::info!(?out, flight = ?self.args.flight_dir, channels, ?rt_report, "recording");
     }
 
     /// A lockstep failure still closes the file.
@@ -207,7 +258,11 @@ impl Process for RecorderMain {
             Ok(s) => s,
             Err(e) => {
                 self.done.store(true, Ordering::Release);
-                if let Ok(sink) = writer.join() {
+                if let Ok(Outputs {
+                    recording: Some(sink),
+                    ..
+                }) = writer.join()
+                {
                     let _ = sink.finish(&rec.counters.received, &rec.counters.queue_drops);
                 }
                 return Err(e);
@@ -220,16 +275,45 @@ impl Process for RecorderMain {
             summary.samples_received += rec.drain(now);
         }
         self.done.store(true, Ordering::Release);
-        let sink = writer.join().map_err(|_| "the writer thread panicked")?;
-        let files = sink.files().to_vec();
-        let stats = sink.finish(&rec.counters.received, &rec.counters.queue_drops)?;
-        let figures = crate::summary::RecorderSummary::of(
-            &self.args.out,
+        let outputs = writer.join().map_err(|_| "the writer thread panicked")?;
+        let (files, stats) = match outputs.recording {
+            Some(sink) => {
+                let files = sink.files().to_vec();
+                (
+                    files,
+                    sink.finish(&rec.counters.received, &rec.counters.queue_drops)?,
+                )
+            }
+            // flight recorder only: the loop's counts
+            None => (
+                Vec::new(),
+                self.specs
+                    .iter()
+                    .enumerate()
+                    .map(|(i, s)| writer::ChannelStats {
+                        topic: s.topic.clone(),
+                        received: rec.counters.received[i],
+                        queue_drops: rec.counters.queue_drops[i],
+                        rate_hz: s.rate_hz.unwrap_or(0.0),
+                        ..Default::default()
+                    })
+                    .collect(),
+            ),
+        };
+        let mut figures = crate::summary::RecorderSummary::of(
+            self.args.out.as_deref().unwrap_or(std::path::Path::new("")),
             &files,
             self.args.queue,
             rec.high_water,
             stats,
         );
+        if let (Some(f), Some(dir)) = (&outputs.flight, &self.args.flight_dir) {
+            figures.flight = Some(crate::summary::FlightSummary::of(
+                f,
+                dir,
+                self.args.flight_s,
+            ));
+        }
         let drops = figures.queue_drops;
         if drops > 0 {
             tracing::warn!(drops, "queue overflow: samples were not recorded");

@@ -33,6 +33,8 @@ pub struct Contents {
     pub recorder: Option<Vec<ChannelStats>>,
     /// Why reading stopped early (an unfinished file), if it did.
     pub truncated: Option<String>,
+    /// A flight-recorder dump's `tandem.flight` metadata (JSON: the triggers), if it is one.
+    pub flight: Option<String>,
 }
 
 impl Contents {
@@ -114,6 +116,8 @@ pub fn scan(
                 } else if m.name == META_RECORDER {
                     let text = m.metadata.get("json").map(String::as_str).unwrap_or("[]");
                     c.recorder = serde_json::from_str(text).ok();
+                } else if m.name == crate::flight::META_FLIGHT {
+                    c.flight = m.metadata.get("json").cloned();
                 }
             }
             _ => {}

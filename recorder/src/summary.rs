@@ -21,6 +21,33 @@ pub struct RecorderSummary {
     /// Samples dropped because the queue was full, over every channel.
     pub queue_drops: u64,
     pub channels: Vec<ChannelStats>,
+    /// The flight recorder (`--flight-dir`), if it ran.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flight: Option<FlightSummary>,
+}
+
+/// What the flight recorder did.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct FlightSummary {
+    pub dir: String,
+    pub window_s: f64,
+    /// Memory of the rings, allocated and touched at start.
+    pub ring_bytes: u64,
+    /// Every dump written, in order.
+    pub dumps: Vec<String>,
+    pub dump_errors: u64,
+}
+
+impl FlightSummary {
+    pub fn of(f: &crate::flight::Flight, dir: &std::path::Path, window_s: f64) -> Self {
+        Self {
+            dir: dir.display().to_string(),
+            window_s,
+            ring_bytes: f.ring_bytes() as u64,
+            dumps: f.dumps.iter().map(|d| d.display().to_string()).collect(),
+            dump_errors: f.dump_errors,
+        }
+    }
 }
 
 impl RecorderSummary {
@@ -44,6 +71,7 @@ impl RecorderSummary {
             queue_high_water: queue_high_water as u64,
             queue_drops: channels.iter().map(|c| c.queue_drops).sum(),
             channels,
+            flight: None,
         }
     }
 }

@@ -16,7 +16,7 @@ use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 
 /// MCAP metadata record holding the deployment (`toml`, `dir`, `name`, `rate_hz`).
@@ -335,21 +335,19 @@ impl McapSink {
         }
     }
 
-    /// Empties `queue` into the file until `done` is set and the queue is empty.
-    pub fn drain_until(&mut self, queue: &ArrayQueue<Entry>, done: &AtomicBool) {
-        loop {
-            let mut any = false;
-            while let Some(e) = queue.pop() {
-                self.write(&e);
-                any = true;
-            }
-            if !any {
-                if done.load(Ordering::Acquire) && queue.is_empty() {
-                    return;
-                }
-                std::thread::sleep(std::time::Duration::from_millis(2));
-            }
-        }
+    /// Adds a metadata record to the current file.
+    pub fn metadata(
+        &mut self,
+        name: &str,
+        metadata: BTreeMap<String, String>,
+    ) -> Result<(), SinkError> {
+        self.seg
+            .writer
+            .write_metadata(&mcap::records::Metadata {
+                name: name.into(),
+                metadata,
+            })
+            .map_err(|e| SinkError(format!("metadata {name}: {e}")))
     }
 
     /// Per-channel counts over the whole recording so far.
@@ -380,17 +378,65 @@ impl McapSink {
     }
 }
 
-/// The writer thread: owns the sink while the loop runs, hands it back when `done` is set.
+/// What the writer thread feeds: the recording, the flight recorder, or both.
+pub struct Outputs {
+    pub recording: Option<McapSink>,
+    pub flight: Option<crate::flight::Flight>,
+    /// Flight-recorder dumps written so far (read by the loop for its status record).
+    pub dumps: Arc<AtomicU64>,
+}
+
+impl Outputs {
+    /// Empties `queue` into the outputs until `done` is set and the queue is empty; the
+    /// flight recorder's checks run between drains (and every 1024 entries of a long one).
+    pub fn drain_until(&mut self, queue: &ArrayQueue<Entry>, done: &AtomicBool) {
+        loop {
+            let mut n = 0u32;
+            while let Some(e) = queue.pop() {
+                if let Some(r) = &mut self.recording {
+                    r.write(&e);
+                }
+                if let Some(f) = &mut self.flight {
+                    f.push(&e);
+                }
+                n += 1;
+                if n % 1024 == 0 {
+                    self.tick();
+                }
+            }
+            self.tick();
+            if n == 0 {
+                if done.load(Ordering::Acquire) && queue.is_empty() {
+                    if let Some(f) = &mut self.flight {
+                        f.finish();
+                        self.dumps.store(f.dumps.len() as u64, Ordering::Relaxed);
+                    }
+                    return;
+                }
+                std::thread::sleep(std::time::Duration::from_millis(2));
+            }
+        }
+    }
+
+    fn tick(&mut self) {
+        if let Some(f) = &mut self.flight {
+            f.tick();
+            self.dumps.store(f.dumps.len() as u64, Ordering::Relaxed);
+        }
+    }
+}
+
+/// The writer thread: owns the outputs while the loop runs, hands them back when `done` is set.
 pub fn spawn(
-    mut sink: McapSink,
+    mut out: Outputs,
     queue: Arc<ArrayQueue<Entry>>,
     done: Arc<AtomicBool>,
-) -> Result<std::thread::JoinHandle<McapSink>, SinkError> {
+) -> Result<std::thread::JoinHandle<Outputs>, SinkError> {
     std::thread::Builder::new()
         .name("mcap-writer".into())
         .spawn(move || {
-            sink.drain_until(&queue, &done);
-            sink
+            out.drain_until(&queue, &done);
+            out
         })
         .map_err(|e| SinkError(format!("cannot start the writer thread: {e}")))
 }

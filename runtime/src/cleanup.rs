@@ -88,6 +88,18 @@ pub struct LiveNode {
 /// The deployment's iceoryx2 nodes whose process is alive: another `tandem up`, its systemd
 /// services, a test. Empty when none are, or when the nodes cannot be listed.
 pub fn live_nodes(deployment: &str) -> Vec<LiveNode> {
+    nodes(deployment, true)
+}
+
+/// The deployment's iceoryx2 nodes whose process is gone without removing its node (killed,
+/// crashed): the flight recorder's "process died". The next process of the deployment to open
+/// its ports removes them.
+pub fn dead_nodes(deployment: &str) -> Vec<LiveNode> {
+    nodes(deployment, false)
+}
+
+fn nodes(deployment: &str, alive: bool) -> Vec<LiveNode> {
+    use iceoryx2::node::{NodeState, NodeView as _};
     let Ok(dep) = tandem_ipc::DeploymentName::new(deployment) else {
         return Vec::new();
     };
@@ -95,24 +107,25 @@ pub fn live_nodes(deployment: &str) -> Vec<LiveNode> {
         return Vec::new();
     };
     let mine = format!("{deployment}/");
-    let mut live = Vec::new();
+    let mut found = Vec::new();
     let _ = iceoryx2::node::Node::<crate::ports::Svc>::list(&config, |n| {
-        if let iceoryx2::node::NodeState::Alive(v) = &n {
-            use iceoryx2::node::NodeView as _;
-            live.push(LiveNode {
-                name: v
-                    .details()
-                    .as_ref()
-                    .map_or("(unnamed)", |d| d.name().as_str())
-                    .trim_start_matches(mine.as_str())
-                    .to_owned(),
-                pid: v.id().pid::<crate::ports::Svc>().ok().map(|p| p.value()),
-            });
-        }
+        let (details, id) = match &n {
+            NodeState::Alive(v) if alive => (v.details().clone(), *v.id()),
+            NodeState::Dead(v) if !alive => (v.details().clone(), *v.id()),
+            _ => return iceoryx2::prelude::CallbackProgression::Continue,
+        };
+        found.push(LiveNode {
+            name: details
+                .as_ref()
+                .map_or("(unnamed)", |d| d.name().as_str())
+                .trim_start_matches(mine.as_str())
+                .to_owned(),
+            pid: id.pid::<crate::ports::Svc>().ok().map(|p| p.value()),
+        });
         iceoryx2::prelude::CallbackProgression::Continue
     });
-    live.sort_by_key(|n| (n.pid, n.name.clone()));
-    live
+    found.sort_by_key(|n| (n.pid, n.name.clone()));
+    found
 }
 
 /// iceoryx2 files carrying the deployment's prefix, in `/dev/shm` and (up to four directories

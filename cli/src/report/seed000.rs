@@ -25,6 +25,7 @@ use nalgebra::{Vector2, Vector3};
 use serde::Serialize;
 use serde_json::Value;
 use std::fmt::Write;
+use std::path::Path;
 use tandem_daemon::config::ControllerConfig;
 use tandem_daemon::laws::trajectory::{desired_ee, desired_mp, Scenario};
 use tandem_recorder::read::{is_topic, scan, Message};
@@ -79,13 +80,24 @@ pub struct TrackingRow {
 
 /// Position/force scalings of the run's gain profile.
 #[derive(Debug, Clone, Default)]
-struct Scales {
-    k_p1: Vec<f64>,
-    k_f1: Vec<f64>,
-    k_p2: Vec<f64>,
+pub(crate) struct Scales {
+    pub k_p1: Vec<f64>,
+    pub k_f1: Vec<f64>,
+    pub k_p2: Vec<f64>,
 }
 
 fn scales(rec: &Recording, operator: Option<&SiteConfig>, notes: &mut Vec<String>) -> Scales {
+    scales_of(rec.deployment, rec.dir, operator, notes)
+}
+
+/// The operator site's scalings k_p1, k_f1, k_p2 (1 where the gains do not say, with a note):
+/// the report compares k_p1 x_1lo with x_ee, k_f1 f_1h with f_ee and k_p2 x_2lo with x_mp.
+pub(crate) fn scales_of(
+    dep: &DeploymentConfig,
+    dir: &Path,
+    operator: Option<&SiteConfig>,
+    notes: &mut Vec<String>,
+) -> Scales {
     let fallback = Scales {
         k_p1: vec![1.0; 3],
         k_f1: vec![1.0; 3],
@@ -95,7 +107,7 @@ fn scales(rec: &Recording, operator: Option<&SiteConfig>, notes: &mut Vec<String
         notes.push("no seed000 operator site: k_p = k_f = 1 assumed".into());
         return fallback;
     };
-    let g = match ControllerConfig::for_site(rec.deployment, site, Some(rec.dir)) {
+    let g = match ControllerConfig::for_site(dep, site, Some(dir)) {
         Ok((_, g)) => g,
         Err(e) => {
             notes.push(format!(
@@ -245,7 +257,7 @@ struct Signals {
 }
 
 /// The topic tails the section reads, from the recorded deployment.
-struct Topics {
+pub(crate) struct Topics {
     t1_tx: String,
     t2_tx: String,
     t1_rx: String,
@@ -253,13 +265,13 @@ struct Topics {
     truth: String,
     state: String,
     /// The T1 and T2 link names.
-    links: [String; 2],
+    pub(crate) links: [String; 2],
 }
 
 impl Topics {
     /// The seed-000 operator and robot sites of `dep`, the links between them and the robot
     /// site's plant; `None` without a seed-000 robot site.
-    fn of(dep: &DeploymentConfig) -> Option<(Self, Option<&SiteConfig>, &SiteConfig)> {
+    pub(crate) fn of(dep: &DeploymentConfig) -> Option<(Self, Option<&SiteConfig>, &SiteConfig)> {
         let role = |s: &SiteConfig| {
             tandem_daemon::scheme::site_role(dep, s)
                 .ok()

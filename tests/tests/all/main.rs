@@ -20,5 +20,6 @@ mod seed001_wall;
 mod seed003;
 mod service;
 mod soak;
+mod status;
 mod stepped;
 mod topology;

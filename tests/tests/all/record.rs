@@ -103,6 +103,35 @@ fn recorded_run_reports_and_exports_every_cycle() {
         assert!(max.is_finite() && rms >= 0.0 && rms <= max, "{task}: {row}");
     }
     assert!(t["primary"]["force_error_rms_n"].as_f64().is_some(), "{t}");
+    // the outcome lines `tandem up` printed measured the same errors live, over iceoryx2, as
+    // the report measures them from the recording (same pairing: the operator packet held)
+    let live = &r["seed000_errors"];
+    for (task, stat, col, scale) in [
+        ("primary", "primary", "position_error", 1e3),
+        ("secondary", "secondary", "position_error", 1e3),
+        ("primary", "force", "force_error", 1.0),
+    ] {
+        let unit = if scale == 1.0 { "n" } else { "mm" };
+        for (fig, of) in [("max", "max"), ("rms", "rms")] {
+            let report = t[task][format!("{col}_{fig}_{unit}")].as_f64().unwrap();
+            let l = &live[stat];
+            let observed = match of {
+                "max" => l["max"].as_f64().unwrap(),
+                _ => l["rms"].as_f64().unwrap(),
+            } * scale;
+            assert!(
+                (observed - report).abs() <= 0.05 * report.abs() + 1e-3,
+                "{stat} {fig}: live {observed} vs report {report}: {live:#}"
+            );
+        }
+    }
+    let outcome = r["outcome"].as_array().expect("outcome lines");
+    let tasks: Vec<&str> = outcome.iter().filter_map(|l| l["task"].as_str()).collect();
+    assert_eq!(
+        tasks,
+        ["door", "primary (EE)", "secondary (MP)"],
+        "{outcome:#?}"
+    );
     assert!(t["mean_h"].as_f64().unwrap() > 0.0, "{t}");
     assert_eq!(t["collisions"], 0, "{t}");
     assert!(t["door_angle_deg"].as_f64().is_some(), "{t}");
