@@ -9,6 +9,7 @@ mod bodies;
 mod deploy;
 mod door;
 mod faults;
+mod flight;
 mod pipeline;
 mod record;
 mod relay;

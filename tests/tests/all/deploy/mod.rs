@@ -142,6 +142,14 @@ impl Deployment {
         let (bin, extra): (&str, Vec<String>) = match name {
             "tandem-plant" => ("tandem-plant", vec![]),
             "tandem-relay" => ("tandem-relay", vec![]),
+            // the flight recorder, dumps in `<dir>/flight`
+            "tandem-record" => (
+                "tandem-record",
+                vec![
+                    "--flight-dir".into(),
+                    self.dir.join("flight").display().to_string(),
+                ],
+            ),
             n if n.starts_with("tandemd-") => (
                 "tandemd",
                 vec!["--site".into(), n.trim_start_matches("tandemd-").into()],
