@@ -1,5 +1,6 @@
 //! The `tandem` operator CLI as a library, so tests drive the same code as the binary.
 
+pub mod chaos;
 pub mod check;
 pub mod control;
 pub mod export;

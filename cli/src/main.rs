@@ -110,6 +110,18 @@ enum Cmd {
         quiet: bool,
         #[arg(long)]
         json: bool,
+        /// Inject faults at seeded random times: SIGKILL + restart, SIGSTOP/SIGCONT stalls and
+        /// relay profile switches of every process but the recorder; the report gets a fault
+        /// table (detected, time to safe state, recovered, resume torque ratio).
+        #[arg(long)]
+        chaos: bool,
+        /// --chaos: seed of the fault schedule (times, kinds, targets, lengths).
+        #[arg(long, default_value_t = tandem_cli::chaos::DEFAULT_SEED)]
+        seed: u64,
+        /// --chaos: mean seconds between a recovery and the next fault (exponential gaps, at
+        /// least 2 s; the first fault 10 s after the start, none in the last 12 s).
+        #[arg(long, default_value_t = tandem_cli::chaos::DEFAULT_INTERVAL_S)]
+        chaos_interval: f64,
     },
     /// Validate a deployment file and report the delay-stability analysis of its gains.
     Check {
@@ -251,6 +263,7 @@ fn run(cli: Cli) -> Result<bool, tandem_runtime::Error> {
                 record,
                 record_split_s: record_split,
                 clock,
+                injections: None,
             };
             let report = up::up(&opts, &stop)?;
             if as_json {
@@ -321,6 +334,9 @@ fn run(cli: Cli) -> Result<bool, tandem_runtime::Error> {
             split,
             quiet,
             json: as_json,
+            chaos,
+            seed,
+            chaos_interval,
         } => {
             let stop = stop_flag()?;
             let opts = soak::SoakOptions {
@@ -333,6 +349,10 @@ fn run(cli: Cli) -> Result<bool, tandem_runtime::Error> {
                 checkpoint_s: checkpoint,
                 split_s: split,
                 progress: !quiet,
+                chaos: chaos.then_some(tandem_cli::chaos::ChaosOptions {
+                    seed,
+                    interval_s: chaos_interval,
+                }),
             };
             let r = soak::soak(&opts, stop)?;
             if as_json {

@@ -8,7 +8,7 @@
 //! [`ReportSpec`](tandem_daemon::scheme::ReportSpec) table.
 
 pub mod html;
-mod plot;
+pub(crate) mod plot;
 mod seed000;
 mod seed001;
 mod seed003;

@@ -13,7 +13,18 @@
 //! growth between the first checkpoint after warm-up and the end beyond
 //! [`RSS_GROWTH_BOUND_KIB`] plus [`RSS_GROWTH_BOUND_FRAC`] × start of any process, a recorder
 //! queue drop, or a recorded channel below [`MIN_RECORDED_RATIO`] of what its publishers sent.
+//!
+//! With `--chaos` (see [`crate::chaos`]) faults are injected at seeded random times and the
+//! report gets a fault table; the soak then also fails on a fault not detected or not
+//! recovered, on a non-finite output (a site's `outputs.non_finite`, or a non-finite state or
+//! command sample seen by the soak), and on a resume torque ratio above
+//! [`crate::chaos::RESUME_TORQUE_BOUND`] (the shims' and the plant's summaries). RSS is judged
+//! per process incarnation (a restart is a new pid): from its first sample [`WARMUP_S`] after it
+//! appeared to its last, with the same bound; `rss.png` plots every process's RSS over time.
+//! A channel whose publisher was restarted restarts its sequence numbers, so its recorded /
+//! sent ratio means nothing: only its queue drops are judged.
 
+use crate::chaos::{self, ChaosOptions, ChaosReport, Topology};
 use crate::summary::Summary;
 use crate::up::{self, DirectionReport, UpOptions, UpReport};
 use serde::Serialize;
@@ -117,6 +128,8 @@ pub struct SoakOptions {
     pub split_s: f64,
     /// Show the progress bar.
     pub progress: bool,
+    /// Inject faults (`--chaos`).
+    pub chaos: Option<ChaosOptions>,
 }
 
 /// One process over the soak.
@@ -137,7 +150,30 @@ pub struct ProcessSoak {
     pub rss_start_kib: Option<u64>,
     pub rss_end_kib: Option<u64>,
     pub rss_bound_kib: Option<u64>,
+    /// Restarts after injected kills.
+    pub restarts: u32,
+    /// RSS of every incarnation (pid) seen.
+    pub incarnations: Vec<Incarnation>,
+    /// RSS growth of the longest incarnation, KiB per hour (least-squares slope after its
+    /// warm-up; `None` with fewer than 60 s of samples).
+    pub rss_growth_kib_per_h: Option<f64>,
 }
+
+/// One process incarnation's RSS.
+#[derive(Debug, Clone, Serialize)]
+pub struct Incarnation {
+    pub pid: i32,
+    /// First and last sample, s after the soak's start.
+    pub first_s: f64,
+    pub last_s: f64,
+    /// At its first sample after [`WARMUP_S`] (`None`: it lived shorter).
+    pub rss_start_kib: Option<u64>,
+    pub rss_end_kib: u64,
+    pub rss_growth_kib_per_h: Option<f64>,
+}
+
+/// RSS samples of one process: (t s, pid, KiB).
+type RssSeries = Vec<(f64, i32, u64)>;
 
 /// Recorded vs sent on one channel.
 #[derive(Debug, Clone, Serialize)]
@@ -197,6 +233,12 @@ pub struct SoakReport {
     pub checkpoints: Vec<Checkpoint>,
     /// cyclictest run alongside (as scripts/rt-baseline.sh runs it), when rt-tests is installed.
     pub cyclictest: Option<serde_json::Value>,
+    /// `--chaos`: the fault table and its figures.
+    pub chaos: Option<ChaosReport>,
+    /// Non-finite values: the sites' outputs (last incarnations) + samples seen by the soak.
+    pub non_finite_outputs: u64,
+    /// The RSS-over-time figure.
+    pub rss_plot: Option<String>,
     pub failures: Vec<String>,
     pub ok: bool,
 }
@@ -391,6 +433,22 @@ pub fn soak(
     std::fs::create_dir_all(&opts.out_dir)
         .map_err(|e| format!("{}: {e}", opts.out_dir.display()))?;
     let record = opts.out_dir.join(format!("{name}-soak.mcap"));
+    let topo = match &opts.chaos {
+        Some(c) => {
+            c.validate()?;
+            let dep = tandem_runtime::DeploymentConfig::from_toml(&toml::to_string(&table)?)
+                .map_err(|e| format!("config: {e}"))?;
+            Some(Topology::of(&dep))
+        }
+        None => None,
+    };
+    let (injector, injections) = match &topo {
+        Some(_) => {
+            let (i, r) = up::injection_channel();
+            (Some(i), Some(r))
+        }
+        None => (None, None),
+    };
     let up_opts = UpOptions {
         config: Some(file.clone()),
         duration_s: Some(opts.duration_s),
@@ -399,9 +457,22 @@ pub fn soak(
         record: Some(record),
         record_split_s: Some(opts.split_s),
         clock: None,
+        injections,
     };
     let stop_up = Arc::clone(&stop);
+    let t0 = Instant::now();
     let runner = std::thread::spawn(move || up::up(&up_opts, &stop_up));
+    let chaos_thread = match (opts.chaos, topo, injector) {
+        (Some(c), Some(topo), Some(inj)) => {
+            let stop_c = Arc::clone(&stop);
+            let dep_name = name.clone();
+            let duration = opts.duration_s;
+            Some(std::thread::spawn(move || {
+                chaos::run(&c, &dep_name, &topo, &inj, t0, duration, &stop_c)
+            }))
+        }
+        _ => None,
+    };
     let mut cyclictest = start_cyclictest(opts.duration_s, table.get("rt"));
 
     let bar = if opts.progress {
@@ -416,9 +487,7 @@ pub fn soak(
     } else {
         indicatif::ProgressBar::hidden()
     };
-    let t0 = Instant::now();
-    let mut rss_start: BTreeMap<String, u64> = BTreeMap::new();
-    let mut rss_end: BTreeMap<String, u64> = BTreeMap::new();
+    let mut series: BTreeMap<String, RssSeries> = BTreeMap::new();
     let mut checkpoints = Vec::new();
     let mut next_checkpoint = opts.checkpoint_s.max(1.0);
     while !runner.is_finished() {
@@ -429,12 +498,11 @@ pub fn soak(
             .iter()
             .filter_map(|(n, p)| Some((n.clone(), rss_kib(*p)?)))
             .collect();
-        // the last sample before the stop: processes still inside the run
+        // samples while the processes are still inside the run
         if t < opts.duration_s {
             for (n, r) in &rss {
-                rss_end.insert(n.clone(), *r);
-                if t >= WARMUP_S.min(opts.duration_s * 0.5) {
-                    rss_start.entry(n.clone()).or_insert(*r);
+                if let Some(pid) = kids.get(n) {
+                    series.entry(n.clone()).or_default().push((t, *pid, *r));
                 }
             }
         }
@@ -478,6 +546,13 @@ pub fn soak(
     let result = runner
         .join()
         .map_err(|_| "the deployment thread panicked".to_string())?;
+    let chaos = match chaos_thread {
+        Some(c) => Some(
+            c.join()
+                .map_err(|_| "the chaos thread panicked".to_string())?,
+        ),
+        None => None,
+    };
     let _ = std::fs::remove_file(&file);
     if let Some(d) = temp_dir {
         let _ = std::fs::remove_dir_all(d);
@@ -487,25 +562,137 @@ pub fn soak(
         let out = c.wait_with_output().ok()?;
         Some(cyclictest_summary(&String::from_utf8_lossy(&out.stdout)))
     });
-    Ok(summarise(
-        opts,
-        &report,
-        &rss_start,
-        &rss_end,
-        checkpoints,
-        cyclictest,
-    ))
+    let plot = opts.out_dir.join(format!("{name}-soak-rss.png"));
+    let rss_plot = match rss_figure(&plot, &name, &series, opts.duration_s) {
+        Ok(()) => Some(plot.display().to_string()),
+        Err(e) => {
+            tracing::warn!("{}: {e}", plot.display());
+            None
+        }
+    };
+    let mut r = summarise(opts, &report, &series, checkpoints, cyclictest, chaos);
+    r.rss_plot = rss_plot;
+    Ok(r)
+}
+
+/// Splits a series into incarnations (by pid, in order of appearance).
+fn incarnations(s: &RssSeries, duration_s: f64) -> Vec<Incarnation> {
+    let warmup = WARMUP_S.min(duration_s * 0.5);
+    let mut out: Vec<(i32, Vec<(f64, u64)>)> = Vec::new();
+    for &(t, pid, kib) in s {
+        match out.last_mut() {
+            Some((p, v)) if *p == pid => v.push((t, kib)),
+            _ => out.push((pid, vec![(t, kib)])),
+        }
+    }
+    out.into_iter()
+        .filter_map(|(pid, v)| {
+            let first = v.first()?.0;
+            let last = v.last()?;
+            let after: Vec<(f64, u64)> = v
+                .iter()
+                .copied()
+                .filter(|(t, _)| *t >= first + warmup)
+                .collect();
+            Some(Incarnation {
+                pid,
+                first_s: first,
+                last_s: last.0,
+                rss_start_kib: after.first().map(|x| x.1),
+                rss_end_kib: last.1,
+                rss_growth_kib_per_h: slope_per_h(&after),
+            })
+        })
+        .collect()
+}
+
+/// Least-squares slope of (t s, KiB), KiB per hour; `None` over less than 60 s.
+fn slope_per_h(v: &[(f64, u64)]) -> Option<f64> {
+    let span = v.last()?.0 - v.first()?.0;
+    if span < 60.0 {
+        return None;
+    }
+    let n = v.len() as f64;
+    let mt = v.iter().map(|x| x.0).sum::<f64>() / n;
+    let my = v.iter().map(|x| x.1 as f64).sum::<f64>() / n;
+    let sxy: f64 = v.iter().map(|x| (x.0 - mt) * (x.1 as f64 - my)).sum();
+    let sxx: f64 = v.iter().map(|x| (x.0 - mt).powi(2)).sum();
+    (sxx > 0.0).then(|| sxy / sxx * 3600.0)
+}
+
+/// RSS over time of every process, and its growth since each incarnation's warm-up baseline.
+fn rss_figure(
+    path: &Path,
+    name: &str,
+    series: &BTreeMap<String, RssSeries>,
+    duration_s: f64,
+) -> Result<(), String> {
+    use crate::report::plot::{figure, Line, Panel, COLORS};
+    let warmup = WARMUP_S.min(duration_s * 0.5);
+    let mut abs = Vec::new();
+    let mut growth = Vec::new();
+    for (i, (n, s)) in series.iter().enumerate() {
+        let color = COLORS[i % COLORS.len()];
+        let dashed = i >= COLORS.len();
+        abs.push(Line {
+            label: n.clone(),
+            t: s.iter().map(|x| x.0).collect(),
+            y: s.iter().map(|x| x.2 as f64 / 1024.0).collect(),
+            color,
+            dashed,
+        });
+        let mut t = Vec::new();
+        let mut y = Vec::new();
+        for inc in incarnations(s, duration_s) {
+            let Some(base) = inc.rss_start_kib else {
+                continue;
+            };
+            for x in s
+                .iter()
+                .filter(|x| x.1 == inc.pid && x.0 >= inc.first_s + warmup)
+            {
+                t.push(x.0);
+                y.push((x.2 as f64 - base as f64) / 1024.0);
+            }
+        }
+        growth.push(Line {
+            label: n.clone(),
+            t,
+            y,
+            color,
+            dashed,
+        });
+    }
+    figure(
+        path,
+        &format!("soak of {name}: RSS of every process"),
+        &[
+            Panel {
+                title: "RSS (a restart is a new process: its RSS starts again)".into(),
+                y_label: "MiB".into(),
+                lines: abs,
+            },
+            Panel {
+                title: format!("growth since each incarnation's first sample after {warmup:.0} s"),
+                y_label: "MiB".into(),
+                lines: growth,
+            },
+        ],
+    )
 }
 
 fn summarise(
     opts: &SoakOptions,
     r: &UpReport,
-    rss_start: &BTreeMap<String, u64>,
-    rss_end: &BTreeMap<String, u64>,
+    series: &BTreeMap<String, RssSeries>,
     checkpoints: Vec<Checkpoint>,
     cyclictest: Option<serde_json::Value>,
+    chaos: Option<ChaosReport>,
 ) -> SoakReport {
     let mut failures = Vec::new();
+    if let Some(c) = &chaos {
+        failures.extend(c.failures.iter().cloned());
+    }
     if !r.ok {
         failures.push(format!(
             "the deployment failed (a process crashed, exited early, was killed or left resources){}{}",
@@ -525,15 +712,43 @@ fn summarise(
         .iter()
         .map(|p| {
             let s = p.summary.as_ref();
-            let start = rss_start.get(&p.name).copied();
-            let end = rss_end.get(&p.name).copied();
-            let bound =
-                start.map(|s| RSS_GROWTH_BOUND_KIB + (s as f64 * RSS_GROWTH_BOUND_FRAC) as u64);
-            if let (Some(a), Some(b), Some(max)) = (start, end, bound) {
-                if b.saturating_sub(a) > max {
+            let bound_of =
+                |s: u64| RSS_GROWTH_BOUND_KIB + (s as f64 * RSS_GROWTH_BOUND_FRAC) as u64;
+            let incs = series
+                .get(&p.name)
+                .map_or_else(Vec::new, |s| incarnations(s, opts.duration_s));
+            for i in &incs {
+                if let Some(a) = i.rss_start_kib {
+                    let (b, max) = (i.rss_end_kib, bound_of(a));
+                    if b.saturating_sub(a) > max {
+                        failures.push(format!(
+                            "{} (pid {}): RSS grew from {a} KiB to {b} KiB (bound {max} KiB)",
+                            p.name, i.pid
+                        ));
+                    }
+                }
+            }
+            // the last incarnation's figures (the only one without restarts)
+            let last = incs.last();
+            let start = last.and_then(|i| i.rss_start_kib);
+            let end = last.map(|i| i.rss_end_kib);
+            let bound = start.map(bound_of);
+            let longest = incs
+                .iter()
+                .max_by(|a, b| (a.last_s - a.first_s).total_cmp(&(b.last_s - b.first_s)));
+            if chaos.is_some() {
+                let ratio = match s {
+                    Some(Summary::Shim(x)) => Some(x.extra.kind.watchdog.resume_torque_ratio_max),
+                    Some(Summary::Plant(x)) => {
+                        Some(x.extra.kind.plant.watchdog.resume_torque_ratio_max)
+                    }
+                    _ => None,
+                };
+                if let Some(q) = ratio.filter(|q| *q > chaos::RESUME_TORQUE_BOUND) {
                     failures.push(format!(
-                        "{}: RSS grew from {a} KiB to {b} KiB (bound {max} KiB)",
-                        p.name
+                        "{}: resume torque ratio {q:.3} > {}",
+                        p.name,
+                        chaos::RESUME_TORQUE_BOUND
                     ));
                 }
             }
@@ -565,9 +780,44 @@ fn summarise(
                 rss_start_kib: start,
                 rss_end_kib: end,
                 rss_bound_kib: bound,
+                restarts: p.restarts,
+                rss_growth_kib_per_h: longest.and_then(|i| i.rss_growth_kib_per_h),
+                incarnations: incs,
             }
         })
         .collect();
+    let non_finite_outputs = r
+        .processes
+        .iter()
+        .filter_map(|p| match &p.summary {
+            Some(Summary::Site(s)) => Some(s.extra.kind.outputs.non_finite),
+            _ => None,
+        })
+        .sum::<u64>()
+        + chaos.as_ref().map_or(0, |c| c.non_finite_samples);
+    if non_finite_outputs > 0 {
+        failures.push(format!("{non_finite_outputs} non-finite outputs"));
+    }
+    // channels whose publisher restarted began their sequence numbers again
+    let restarted: Vec<&str> = processes
+        .iter()
+        .filter(|p| p.restarts > 0)
+        .map(|p| p.name.as_str())
+        .collect();
+    let republished = |topic: &str| -> bool {
+        restarted.iter().any(|p| {
+            topic.ends_with("/status")
+                || match p.strip_prefix("tandem-shim-") {
+                    Some(d) => topic.contains(&format!("/device/{d}/")),
+                    None => match p.strip_prefix("tandemd-") {
+                        // a site publishes its devices' and plants' commands and its packets
+                        Some(_) => topic.ends_with("/command") || topic.ends_with("/tx"),
+                        None if *p == "tandem-relay" => topic.ends_with("/rx"),
+                        None => p.starts_with("tandem-plant") && topic.contains("/plant/"),
+                    },
+                }
+        })
+    };
     let recorder = r
         .processes
         .iter()
@@ -591,7 +841,7 @@ fn summarise(
     // teleop rx channels lose samples on purpose (relay loss): their gaps are not the recorder's
     let judged = channels
         .iter()
-        .filter(|c| !c.topic.ends_with("/rx") && c.expected > 0);
+        .filter(|c| !c.topic.ends_with("/rx") && c.expected > 0 && !republished(&c.topic));
     let min_ratio = judged.clone().map(|c| c.ratio).fold(1.0, f64::min);
     for c in judged.filter(|c| c.ratio < MIN_RECORDED_RATIO) {
         failures.push(format!(
@@ -604,6 +854,9 @@ fn summarise(
         let (Some(c), Some(d)) = (channels.iter().find(|c| c.topic.ends_with(tail)), d) else {
             continue;
         };
+        if republished(&c.topic) {
+            continue;
+        }
         if (c.recorded as f64) < MIN_RECORDED_RATIO * d.delivered as f64 {
             failures.push(format!(
                 "{}: recorded {} of {} delivered by the relay",
@@ -641,6 +894,9 @@ fn summarise(
         recording_files: recorder.map_or_else(Vec::new, |r| r.files.clone()),
         checkpoints,
         cyclictest,
+        chaos,
+        non_finite_outputs,
+        rss_plot: None,
         ok: failures.is_empty(),
         failures,
     }
@@ -669,7 +925,7 @@ pub fn render(r: &SoakReport) -> String {
     );
     let _ = writeln!(
         s,
-        "{:<22} {:>4} {:>9} {:>8} {:>6} {:>6} {:>6} {:>6} {:>10} {:>10} {:>10}",
+        "{:<22} {:>4} {:>9} {:>8} {:>6} {:>6} {:>6} {:>6} {:>10} {:>10} {:>10} {:>4} {:>12}",
         "process",
         "exit",
         "cycles",
@@ -680,12 +936,14 @@ pub fn render(r: &SoakReport) -> String {
         "safe",
         "RSS0 KiB",
         "RSS1 KiB",
-        "bound"
+        "bound",
+        "rest",
+        "KiB/h"
     );
     for p in &r.processes {
         let _ = writeln!(
             s,
-            "{:<22} {:>4} {:>9} {:>8} {:>6} {:>6} {:>6} {:>6} {:>10} {:>10} {:>10}",
+            "{:<22} {:>4} {:>9} {:>8} {:>6} {:>6} {:>6} {:>6} {:>10} {:>10} {:>10} {:>4} {:>12}",
             p.name,
             p.exit_code.map_or("-".into(), |c| c.to_string()),
             p.cycles,
@@ -697,7 +955,17 @@ pub fn render(r: &SoakReport) -> String {
             kib(p.rss_start_kib),
             kib(p.rss_end_kib),
             kib(p.rss_bound_kib.zip(p.rss_start_kib).map(|(b, a)| a + b)),
+            p.restarts,
+            p.rss_growth_kib_per_h
+                .map_or("-".into(), |g| format!("{g:+.0}")),
         );
+    }
+    if let Some(c) = &r.chaos {
+        s.push_str(&chaos::render(c));
+    }
+    let _ = writeln!(s, "non-finite outputs: {}", r.non_finite_outputs);
+    if let Some(p) = &r.rss_plot {
+        let _ = writeln!(s, "RSS plot: {p}");
     }
     for a in &r.relay {
         let _ = writeln!(

@@ -7,6 +7,11 @@
 //! site (devices and plant then see their command streams end and enter their safe states),
 //! relay, shims, plant; each gets SIGTERM and `STOP_GRACE` to exit before SIGKILL. A process that
 //! exits on its own during the run fails the run and stops the others.
+//!
+//! Injected faults (`tandem soak --chaos`, [`Injector`]): the supervisor kills, stops, continues,
+//! reloads or restarts a named process on request, between two polls of its loop. A process killed
+//! on request is not an early exit; it stays down until restarted with its same command line (as
+//! systemd's `Restart=` would). A process still down at the stop fails the run.
 
 use crate::lockstep::{LockstepReport, Stepped};
 use crate::summary::Summary;
@@ -15,7 +20,7 @@ use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::{mpsc, Arc, Mutex};
 use std::time::{Duration, Instant};
 use tandem_runtime::DeploymentConfig;
 
@@ -39,6 +44,77 @@ pub struct UpOptions {
     pub record: Option<PathBuf>,
     /// With `record`: start a new file every this many seconds (`tandem-record --split-s`).
     pub record_split_s: Option<f64>,
+    /// Faults to inject while the deployment runs (wall clock only).
+    pub injections: Option<Injections>,
+}
+
+/// What an [`Injector`] asks the supervisor to do to one process.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Action {
+    /// SIGKILL and reap it; it stays down until [`Action::Restart`].
+    Kill,
+    /// Start it again with its same command line (after [`Action::Kill`]).
+    Restart,
+    /// SIGSTOP.
+    Stop,
+    /// SIGCONT.
+    Cont,
+    /// SIGHUP: it re-reads its file (the relay: its `[relay]` table).
+    Reload,
+}
+
+/// What the supervisor did: the pid acted on (the new one after a restart) and when
+/// (`CLOCK_MONOTONIC`, ns, the clock of every sample stamp).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Injected {
+    pub pid: i32,
+    pub at_ns: u64,
+}
+
+struct Request {
+    process: String,
+    action: Action,
+    reply: mpsc::Sender<Result<Injected, String>>,
+}
+
+/// The supervisor's end of an injection channel (in [`UpOptions::injections`]).
+#[derive(Clone)]
+pub struct Injections(Arc<Mutex<mpsc::Receiver<Request>>>);
+
+impl std::fmt::Debug for Injections {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Injections")
+    }
+}
+
+/// The injecting end: asks the supervisor of a running `up` to act on a process.
+#[derive(Clone)]
+pub struct Injector(mpsc::Sender<Request>);
+
+/// A connected pair: the [`Injector`] for the chaos thread, [`Injections`] for [`UpOptions`].
+pub fn injection_channel() -> (Injector, Injections) {
+    let (tx, rx) = mpsc::channel();
+    (Injector(tx), Injections(Arc::new(Mutex::new(rx))))
+}
+
+/// How long an [`Injector`] waits for the supervisor's answer.
+const INJECT_ANSWER: Duration = Duration::from_secs(10);
+
+impl Injector {
+    /// Asks for `action` on `process` (its `up` name, e.g. `tandemd-local`) and waits until done.
+    pub fn act(&self, process: &str, action: Action) -> Result<Injected, String> {
+        let (reply, rx) = mpsc::channel();
+        self.0
+            .send(Request {
+                process: process.to_owned(),
+                action,
+                reply,
+            })
+            .map_err(|_| "the deployment is not running".to_string())?;
+        rx.recv_timeout(INJECT_ANSWER)
+            .map_err(|_| format!("{action:?} {process}: no answer from the supervisor"))?
+    }
 }
 
 /// One supervised process in the report.
@@ -50,6 +126,8 @@ pub struct ProcessReport {
     pub killed: bool,
     /// Exited before it was asked to stop.
     pub exited_early: bool,
+    /// Restarts after an injected kill (the summary is the last incarnation's).
+    pub restarts: u32,
     pub summary: Option<Summary>,
 }
 
@@ -94,7 +172,14 @@ pub struct UpReport {
 
 struct Proc {
     name: String,
+    bin: PathBuf,
+    args: Vec<String>,
     child: Child,
+    /// Killed on request and not restarted yet.
+    down: bool,
+    /// Stopped (SIGSTOP) on request and not continued yet.
+    stopped: bool,
+    restarts: u32,
     summary: Arc<Mutex<Option<Summary>>>,
     reader: Option<std::thread::JoinHandle<()>>,
     exit_code: Option<i32>,
@@ -150,6 +235,7 @@ pub const PROCESS_BINARIES: [&str; 5] = [
 ];
 
 fn spawn(bin: &Path, name: &str, args: &[&str]) -> Result<Proc, String> {
+    let owned: Vec<String> = args.iter().map(|a| a.to_string()).collect();
     let mut child = Command::new(bin)
         .args(args)
         .stdin(Stdio::null())
@@ -177,7 +263,12 @@ fn spawn(bin: &Path, name: &str, args: &[&str]) -> Result<Proc, String> {
     });
     Ok(Proc {
         name: name.to_owned(),
+        bin: bin.to_path_buf(),
+        args: owned,
         child,
+        down: false,
+        stopped: false,
+        restarts: 0,
         summary,
         reader,
         exit_code: None,
@@ -208,6 +299,10 @@ fn poll_exit(p: &mut Proc) -> bool {
 fn stop_process(p: &mut Proc) {
     if poll_exit(p) {
         return;
+    }
+    if p.stopped {
+        signal(p, libc::SIGCONT);
+        p.stopped = false;
     }
     signal(p, libc::SIGTERM);
     let t = Instant::now();
@@ -328,7 +423,25 @@ pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
     let duration = opts.duration_s.or(dep.duration_s);
     let record = opts.record.as_deref().map(|p| record_path(p, &dep.name));
     let split = opts.record_split_s;
-    let result = run_processes(&dep, &bins, &cfg, duration, stop, record.as_deref(), split);
+    if opts.injections.is_some()
+        && dep
+            .clock_mode()
+            .is_ok_and(|m| m != tandem_runtime::config::ClockMode::Wall)
+    {
+        return Err(
+            "--chaos: faults are injected on the wall clock only (clock = \"wall\")".into(),
+        );
+    }
+    let result = run_processes(
+        &dep,
+        &bins,
+        &cfg,
+        duration,
+        stop,
+        record.as_deref(),
+        split,
+        opts.injections.as_ref(),
+    );
     let _ = std::fs::remove_file(&file);
     if opts.config.is_none() {
         let _ = std::fs::remove_dir_all(&dir);
@@ -346,6 +459,7 @@ pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
                 exit_code: p.exit_code,
                 killed: p.killed,
                 exited_early: p.exited_early,
+                restarts: p.restarts,
                 summary,
             }
         })
@@ -384,6 +498,7 @@ pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
     })
 }
 
+#[allow(clippy::too_many_arguments)]
 fn run_processes(
     dep: &DeploymentConfig,
     bins: &Path,
@@ -392,6 +507,7 @@ fn run_processes(
     stop: &AtomicBool,
     record: Option<&Path>,
     split_s: Option<f64>,
+    injections: Option<&Injections>,
 ) -> Result<(Vec<Proc>, f64, Option<LockstepReport>), String> {
     let mut stepped = Stepped::open(dep, record.is_some())?;
     let mut procs: Vec<Proc> = Vec::new();
@@ -427,9 +543,12 @@ fn run_processes(
         if duration_s.is_some_and(|d| t0.elapsed().as_secs_f64() >= d) {
             break;
         }
+        if let Some(inj) = injections {
+            serve_injections(&mut procs, inj);
+        }
         let mut early = false;
         for p in procs.iter_mut() {
-            if poll_exit(p) && !p.exited_early {
+            if !p.down && poll_exit(p) && !p.exited_early {
                 p.exited_early = true;
                 early = true;
                 tracing::error!(process = %p.name, code = ?p.exit_code, "exited during the run; stopping the deployment");
@@ -457,6 +576,71 @@ fn run_processes(
         stop_process(p);
     }
     Ok((procs, elapsed, lockstep))
+}
+
+/// Carries out the pending injection requests.
+fn serve_injections(procs: &mut [Proc], inj: &Injections) {
+    let Ok(rx) = inj.0.lock() else { return };
+    while let Ok(req) = rx.try_recv() {
+        let result = inject(procs, &req.process, req.action);
+        let _ = req.reply.send(result);
+    }
+}
+
+fn inject(procs: &mut [Proc], name: &str, action: Action) -> Result<Injected, String> {
+    let Some(p) = procs.iter_mut().find(|p| p.name == name) else {
+        return Err(format!(
+            "no process {name:?}; one of {:?}",
+            procs.iter().map(|p| p.name.as_str()).collect::<Vec<_>>()
+        ));
+    };
+    fn running(p: &mut Proc) -> bool {
+        !p.down && !poll_exit(p)
+    }
+    match action {
+        Action::Kill => {
+            if !running(p) {
+                return Err(format!("{name}: not running"));
+            }
+            signal(p, libc::SIGKILL);
+            let _ = p.child.wait();
+            p.exited = true;
+            p.down = true;
+            p.stopped = false;
+            if let Some(r) = p.reader.take() {
+                let _ = r.join();
+            }
+        }
+        Action::Restart => {
+            if !p.down {
+                return Err(format!("{name}: not killed, nothing to restart"));
+            }
+            let args: Vec<&str> = p.args.iter().map(String::as_str).collect();
+            let mut fresh = spawn(&p.bin, &p.name, &args)?;
+            fresh.restarts = p.restarts + 1;
+            *p = fresh;
+        }
+        Action::Stop | Action::Cont | Action::Reload => {
+            if !running(p) {
+                return Err(format!("{name}: not running"));
+            }
+            let sig = match action {
+                Action::Stop => libc::SIGSTOP,
+                Action::Cont => libc::SIGCONT,
+                _ => libc::SIGHUP,
+            };
+            signal(p, sig);
+            match action {
+                Action::Stop => p.stopped = true,
+                Action::Cont => p.stopped = false,
+                _ => {}
+            }
+        }
+    }
+    Ok(Injected {
+        pid: i32::try_from(p.child.id()).unwrap_or(-1),
+        at_ns: tandem_runtime::clock::monotonic_ns(),
+    })
 }
 
 /// Stepped runs: waits until the process just started joined the clock.
