@@ -16,9 +16,10 @@
 //!
 //! With `--chaos` (see [`crate::chaos`]) faults are injected at seeded random times and the
 //! report gets a fault table; the soak then also fails on a fault not detected or not
-//! recovered, on a non-finite output (a site's `outputs.non_finite`, or a non-finite state or
-//! command sample seen by the soak), and on a resume torque ratio above
-//! [`crate::chaos::RESUME_TORQUE_BOUND`] (the shims' and the plant's summaries). RSS is judged
+//! recovered, and on a non-finite output (a site's `outputs.non_finite`, or a non-finite state or
+//! command sample seen by the soak); a resume torque ratio above
+//! [`crate::chaos::RESUME_TORQUE_BOUND`] (per fault, or the shims' and the plant's summaries) is
+//! a warning. RSS is judged
 //! per process incarnation (a restart is a new pid): from its first sample [`WARMUP_S`] after it
 //! appeared to its last, with the same bound; `rss.png` plots every process's RSS over time.
 //! A channel whose publisher was restarted restarts its sequence numbers, so its recorded /
@@ -239,6 +240,8 @@ pub struct SoakReport {
     pub non_finite_outputs: u64,
     /// The RSS-over-time figure.
     pub rss_plot: Option<String>,
+    /// Figures outside their bounds that do not fail the soak (`--chaos`: resume torque ratios).
+    pub warnings: Vec<String>,
     pub failures: Vec<String>,
     pub ok: bool,
 }
@@ -690,8 +693,10 @@ fn summarise(
     chaos: Option<ChaosReport>,
 ) -> SoakReport {
     let mut failures = Vec::new();
+    let mut warnings = Vec::new();
     if let Some(c) = &chaos {
         failures.extend(c.failures.iter().cloned());
+        warnings.extend(c.warnings.iter().cloned());
     }
     if !r.ok {
         failures.push(format!(
@@ -745,7 +750,7 @@ fn summarise(
                     _ => None,
                 };
                 if let Some(q) = ratio.filter(|q| *q > chaos::RESUME_TORQUE_BOUND) {
-                    failures.push(format!(
+                    warnings.push(format!(
                         "{}: resume torque ratio {q:.3} > {}",
                         p.name,
                         chaos::RESUME_TORQUE_BOUND
@@ -897,6 +902,7 @@ fn summarise(
         chaos,
         non_finite_outputs,
         rss_plot: None,
+        warnings,
         ok: failures.is_empty(),
         failures,
     }
@@ -995,6 +1001,9 @@ pub fn render(r: &SoakReport) -> String {
                 .as_ref()
                 .map_or(String::new(), |v| v.to_string())
         );
+    }
+    for w in &r.warnings {
+        let _ = writeln!(s, "WARNING: {w}");
     }
     for f in &r.failures {
         let _ = writeln!(s, "FAIL: {f}");

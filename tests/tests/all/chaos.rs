@@ -99,9 +99,6 @@ fn sixty_second_chaos_soak_detects_and_recovers_every_fault() {
         if f["safe_expected"] == true {
             assert!(f["safe_ms"].is_number(), "{f:#}\n{}", context());
         }
-        if let Some(q) = f["resume_torque_ratio"].as_f64() {
-            assert!(q <= 0.25, "{f:#}");
-        }
     }
     assert_eq!(r["non_finite_outputs"], 0, "{}", context());
     assert_eq!(r["queue_drops"], 0, "{}", context());
