@@ -597,6 +597,8 @@ fn inject(procs: &mut [Proc], name: &str, action: Action) -> Result<Injected, St
     fn running(p: &mut Proc) -> bool {
         !p.down && !poll_exit(p)
     }
+    // the fault starts with the signal (a kill's reaping and a restart's spawn come after)
+    let at_ns = tandem_runtime::clock::monotonic_ns();
     match action {
         Action::Kill => {
             if !running(p) {
@@ -639,7 +641,7 @@ fn inject(procs: &mut [Proc], name: &str, action: Action) -> Result<Injected, St
     }
     Ok(Injected {
         pid: i32::try_from(p.child.id()).unwrap_or(-1),
-        at_ns: tandem_runtime::clock::monotonic_ns(),
+        at_ns,
     })
 }
 

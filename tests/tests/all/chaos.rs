@@ -5,7 +5,7 @@
 //! process incarnation. Counts, bounds and ratios only: the fault table's times are printed.
 
 use std::io::Write;
-use tandem_tests::{json, tandem, unique_name};
+use tandem_tests::{tandem, unique_name};
 
 /// A seed whose first three faults are one kill, one stall and one relay switch (every seed's
 /// are: kinds come in shuffled rounds of three).
