@@ -65,13 +65,17 @@ fn flight_recorder_dumps_on_a_death_and_on_request_but_not_at_the_stop() {
     });
     d.start_all();
     // let the rings fill with a few seconds of the running task
+    // every process active, none safe: seven (the recorder too)
     wait_for("the deployment running", || {
-        tandem(&["status", "--deployment", &d.name, "--json"])
-            .stdout
-            .windows(6)
-            .filter(|w| *w == b"active")
-            .count()
-            >= 7
+        let v = tandem_tests::json(&tandem(&["status", "--deployment", &d.name, "--json"]));
+        v.as_array().is_some_and(|a| {
+            a.iter()
+                .filter(|p| {
+                    p["lifecycle"] == tandem_ipc::lifecycle::ACTIVE && p["safe_state"] == false
+                })
+                .count()
+                >= 7
+        })
     });
     std::thread::sleep(Duration::from_secs(6));
     assert!(
