@@ -66,7 +66,8 @@ impl<'a> J<'a> {
     }
 }
 
-fn num(s: &mut String, v: f64) {
+/// Appends `v` as a JSON number (`null` if not finite).
+pub(crate) fn num(s: &mut String, v: f64) {
     if v.is_finite() {
         // Debug prints the shortest round-trip form, with an exponent for tiny/huge values.
         let _ = write!(s, "{v:?}");

@@ -6,6 +6,8 @@
 //! topic = service name, log_time = the sender's stamp, publish_time = the receive time.
 //! A full queue drops and counts; the counts per channel end up in the exit summary and in the
 //! file's `tandem.recorder` metadata. [`read`] scans a recording back (export, report).
+//! [`viz`] and [`viz_msgs`] add the channels a visualiser draws the robots from (`/tf`,
+//! `/joint_states`, `/robot_description`), made on the writer thread.
 
 pub mod channels;
 pub mod json;
@@ -13,6 +15,8 @@ pub mod process;
 pub mod read;
 pub mod summary;
 pub mod tap;
+pub mod viz;
+pub mod viz_msgs;
 pub mod writer;
 
 pub use channels::{deployment_channels, ChannelSpec, Entry, Payload, PayloadKind};

@@ -153,7 +153,12 @@ impl Process for RecorderMain {
         if let Some(s) = args.split_s.filter(|s| !(s.is_finite() && *s >= 1.0)) {
             return Err(format!("--split-s = {s}: at least 1 s").into());
         }
-        let sink = McapSink::create(&args.out, &self.specs, &meta, args.split_s)?;
+        // a scene that cannot be made costs the derived channels, never the recording
+        let scene = crate::viz::Scene::of(dep, &self.specs).unwrap_or_else(|e| {
+            tracing::warn!("no /tf, /joint_states, /robot_description: {e}");
+            crate::viz::Scene::default()
+        });
+        let sink = McapSink::create(&args.out, &self.specs, &meta, args.split_s, scene)?;
         let queue = Arc::new(ArrayQueue::new(args.queue));
         self.writer = Some(writer::spawn(
             sink,

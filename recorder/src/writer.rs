@@ -7,9 +7,15 @@
 //! message's stamp is the interval past the first stamp of the current file. Every file is a
 //! complete MCAP on its own (deployment metadata, schemas, channels, its own counts in
 //! `tandem.recorder`); the exit summary gives the counts over all of them.
+//!
+//! Besides the tandem channels every file has the derived ones of [`crate::viz_msgs`]
+//! (`/robot_description` and the fixed joints at its first stamp, then `/tf` and
+//! `/joint_states` from the plant's and devices' samples), made here from each entry.
 
 use crate::channels::{ChannelSpec, Entry, Payload};
 use crate::json;
+use crate::viz::{Scene, Viz};
+use crate::viz_msgs::{self, Topic, VizChannels};
 use crossbeam::queue::ArrayQueue;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -102,6 +108,11 @@ struct Segment {
     channels: Vec<Channel>,
     /// First sender stamp written to this file.
     first_stamp_ns: Option<u64>,
+    /// The derived channels (none when the deployment has nothing to draw).
+    viz: Option<VizChannels>,
+    /// Derived messages written, and refused by the MCAP writer.
+    derived: u64,
+    derived_errors: u64,
 }
 
 /// The recording: the open file, the counts over every file, and what a new file needs.
@@ -117,6 +128,8 @@ pub struct McapSink {
     files: Vec<PathBuf>,
     /// The last descriptor of each channel, repeated at the start of every new file.
     latched: Vec<Option<Entry>>,
+    /// Turns entries into the derived channels' messages.
+    viz: Viz,
 }
 
 /// Why the recording could not be written.
@@ -169,11 +182,13 @@ fn new_channels(specs: &[ChannelSpec], ids: &[u16]) -> Vec<Channel> {
 }
 
 impl Segment {
-    /// Creates `path` and declares one schema per payload type and one channel per spec.
+    /// Creates `path` and declares one schema per payload type and one channel per spec, and
+    /// with `viz` the derived channels ([`viz_msgs::declare`]).
     fn create(
         path: &Path,
         specs: &[ChannelSpec],
         deployment: &BTreeMap<String, String>,
+        viz: bool,
     ) -> Result<Self, SinkError> {
         let e = |what: &str, err: &dyn core::fmt::Display| {
             SinkError(format!("{}: {what}: {err}", path.display()))
@@ -205,11 +220,37 @@ impl Segment {
                     .map_err(|x| e("channel", &x))?,
             );
         }
+        let viz = if viz {
+            Some(viz_msgs::declare(&mut writer).map_err(|x| e("derived channels", &x))?)
+        } else {
+            None
+        };
         Ok(Self {
             writer,
             channels: new_channels(specs, &ids),
             first_stamp_ns: None,
+            viz,
+            derived: 0,
+            derived_errors: 0,
         })
+    }
+
+    /// Writes one derived message (`log_time` = `publish_time` = the stamp of the sample it
+    /// was made from).
+    fn write_derived(&mut self, t: Topic, log_time: u64, json: &str) {
+        let Some(ids) = self.viz else {
+            return;
+        };
+        let header = mcap::records::MessageHeader {
+            channel_id: ids.id(t),
+            sequence: self.derived as u32,
+            log_time,
+            publish_time: log_time,
+        };
+        match self.writer.write_to_known_channel(&header, json.as_bytes()) {
+            Ok(()) => self.derived += 1,
+            Err(_) => self.derived_errors += 1,
+        }
     }
 
     /// Stores `stats` as the file's `tandem.recorder` metadata and closes it.
@@ -232,18 +273,32 @@ impl Segment {
     fn stats(&self) -> Vec<ChannelStats> {
         self.channels.iter().map(|c| c.stats.clone()).collect()
     }
+
+    /// Says how many derived messages the MCAP writer refused, if any.
+    fn warn_derived(&self) {
+        if self.derived_errors > 0 {
+            tracing::warn!(
+                refused = self.derived_errors,
+                written = self.derived,
+                "derived channels (/tf, /joint_states): messages not written"
+            );
+        }
+    }
 }
 
 impl McapSink {
     /// Creates `path` (the first file of the recording). `split_s`: start a new file every
-    /// that many seconds of sender stamps (`None`: one file).
+    /// that many seconds of sender stamps (`None`: one file). `scene`: what the derived
+    /// channels draw ([`Scene::of`]; an empty one: no derived channels).
     pub fn create(
         path: &Path,
         specs: &[ChannelSpec],
         deployment: &BTreeMap<String, String>,
         split_s: Option<f64>,
+        scene: Scene,
     ) -> Result<Self, SinkError> {
-        let seg = Segment::create(path, specs, deployment)?;
+        let viz = Viz::new(scene, specs.len());
+        let seg = Segment::create(path, specs, deployment, !viz.is_empty())?;
         let ids: Vec<u16> = seg.channels.iter().map(|c| c.id).collect();
         Ok(Self {
             totals: new_channels(specs, &ids),
@@ -255,6 +310,7 @@ impl McapSink {
             split_ns: split_s.map(|s| (s * 1e9).max(1.0) as u64),
             files: vec![path.to_path_buf()],
             latched: vec![None; specs.len()],
+            viz,
         })
     }
 
@@ -266,9 +322,10 @@ impl McapSink {
     /// Closes the current file and opens the next one.
     fn rotate(&mut self) -> Result<(), SinkError> {
         let next = segment_path(&self.path, self.files.len());
-        let seg = Segment::create(&next, &self.specs, &self.deployment)?;
+        let seg = Segment::create(&next, &self.specs, &self.deployment, !self.viz.is_empty())?;
         let old = std::mem::replace(&mut self.seg, seg);
         let stats = old.stats();
+        old.warn_derived();
         old.close(&stats)?;
         self.files.push(next);
         // each file stands alone: it starts with the latched descriptors
@@ -323,9 +380,16 @@ impl McapSink {
                     }
                 }
             }
-            self.seg.first_stamp_ns.get_or_insert(h.stamp_ns);
+            if self.seg.first_stamp_ns.is_none() {
+                self.seg.first_stamp_ns = Some(h.stamp_ns);
+                // a file opens with the robot description and the fixed joints
+                let (viz, seg) = (&mut self.viz, &mut self.seg);
+                viz.start(h.stamp_ns, |t, ns, m| seg.write_derived(t, ns, m));
+            }
         }
         let ok = self.write_to_segment(e);
+        let (viz, seg) = (&mut self.viz, &mut self.seg);
+        viz.derive(e, |t, ns, m| seg.write_derived(t, ns, m));
         let t = &mut self.totals[i];
         if ok {
             t.account(h.source_id, h.seq, h.stamp_ns);
@@ -375,6 +439,7 @@ impl McapSink {
         } else {
             self.seg.stats()
         };
+        self.seg.warn_derived();
         self.seg.close(&last)?;
         Ok(totals)
     }

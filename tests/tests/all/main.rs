@@ -22,3 +22,4 @@ mod service;
 mod soak;
 mod stepped;
 mod topology;
+mod viz;
