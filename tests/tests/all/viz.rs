@@ -121,7 +121,8 @@ fn a_recording_opens_in_an_independent_reader_as_a_moving_robot() {
     let rep: serde_json::Value = serde_json::from_str(&text).unwrap();
     let topics = rep["topics"].as_object().unwrap();
     // every tandem channel is there too, and every message was checked
-    assert!(topics.len() >= 16 + 3, "{topics:?}");
+    // (the control channel has no message in a run without requests)
+    assert!(topics.len() >= 15 + 3, "{topics:?}");
     assert!(rep["messages"].as_u64().unwrap() > 40_000, "{rep}");
     for (t, v) in topics {
         assert_eq!(v["invalid"], 0, "{t}");
