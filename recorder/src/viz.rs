@@ -745,7 +745,7 @@ mod tests {
             q[0] = base[0];
             q[1] = base[1];
             q[2] = base[2];
-            let mut v = vec![0.0; 14];
+            let mut v = [0.0; 14];
             v[..3].copy_from_slice(&base);
             v[3..7].copy_from_slice(&[0.1, 0.2, 0.3, 0.4]);
             v[7..].copy_from_slice(&q.as_slice()[3..]);
@@ -756,7 +756,7 @@ mod tests {
         // the arm alone against the model's Gen3 chain, orientation too
         let arm = tandem_model::gen3_chain();
         let qa = SVector::<f64, 7>::from_column_slice(&[0.2, 0.5, -0.3, 1.4, 0.1, -0.6, 0.9]);
-        let mut v = vec![0.0; 14];
+        let mut v = [0.0; 14];
         v[7..].copy_from_slice(qa.as_slice());
         let fr = arm.frames(&qa);
         let base = scene.link_pose("gen3_base_link", &[&v[..]]).unwrap();
