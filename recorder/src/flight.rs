@@ -166,7 +166,7 @@ impl Ring {
     /// Copies `e` into the next slot (the oldest goes). No allocation.
     fn push(&mut self, e: &Entry) {
         let i = self.head;
-        let stored = match (&mut self.slots, &e.payload) {
+        match (&mut self.slots, &e.payload) {
             (Slots::Latched, _) => {
                 self.latched = Some(*e);
                 return;
@@ -182,8 +182,7 @@ impl Ring {
                 self.mismatched += 1;
                 return;
             }
-        };
-        let () = stored;
+        }
         self.recv_ns[i] = e.recv_ns;
         self.head = (i + 1) % self.capacity();
         self.len = (self.len + 1).min(self.capacity());
@@ -224,6 +223,8 @@ pub struct Flight {
     cfg: FlightConfig,
     specs: Vec<ChannelSpec>,
     meta: BTreeMap<String, String>,
+    /// The robots a dump's derived channels (`/tf`, …) draw, as a recording's.
+    scene: crate::viz::Scene,
     deployment: String,
     rings: Vec<Ring>,
     seen: Vec<Seen>,
@@ -253,6 +254,7 @@ impl Flight {
         specs: &[ChannelSpec],
         meta: &BTreeMap<String, String>,
         deployment: &str,
+        scene: crate::viz::Scene,
     ) -> Result<Self, SinkError> {
         if !(cfg.window_s.is_finite() && cfg.window_s >= 1.0) {
             return Err(SinkError(format!(
@@ -283,6 +285,7 @@ impl Flight {
             cfg,
             specs: specs.to_vec(),
             meta: meta.clone(),
+            scene,
             deployment: deployment.to_owned(),
             rings,
             seen: Vec::with_capacity(64),
@@ -442,7 +445,7 @@ impl Flight {
 
     fn write(&self, triggers: &[Trigger], t0: Instant) -> Result<(PathBuf, DumpInfo), SinkError> {
         let path = self.next_path(triggers.first().map_or("dump", |t| t.kind));
-        let mut sink = McapSink::create(&path, &self.specs, &self.meta, None)?;
+        let mut sink = McapSink::create(&path, &self.specs, &self.meta, None, self.scene.clone())?;
         let (mut messages, mut first_ns, mut last_ns) = (0u64, u64::MAX, 0u64);
         for (c, ring) in self.rings.iter().enumerate() {
             let c = c as u16;
@@ -566,7 +569,14 @@ mod tests {
         ];
         let mut cfg = FlightConfig::new(dir.clone(), 1.0);
         cfg.post_s = 0.5;
-        let mut f = Flight::new(cfg, &specs, &BTreeMap::new(), "flight-unit").unwrap();
+        let mut f = Flight::new(
+            cfg,
+            &specs,
+            &BTreeMap::new(),
+            "flight-unit",
+            crate::viz::Scene::default(),
+        )
+        .unwrap();
         assert!(f.ring_bytes() > 1000 * size_of::<JointState>());
         let ms = 1_000_000u64;
         for i in 1..=2000u64 {

@@ -167,13 +167,24 @@ impl Process for RecorderMain {
         if let Some(s) = args.split_s.filter(|s| !(s.is_finite() && *s >= 1.0)) {
             return Err(format!("--split-s = {s}: at least 1 s").into());
         }
+        // a scene that cannot be made costs the derived channels, never the recording
+        let scene = crate::viz::Scene::of(dep, &self.specs).unwrap_or_else(|e| {
+            tracing::warn!("no /tf, /joint_states, /robot_description: {e}");
+            crate::viz::Scene::default()
+        });
         let recording = match &args.out {
             Some(out) => {
                 if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
                     std::fs::create_dir_all(parent)
                         .map_err(|e| format!("{}: {e}", parent.display()))?;
                 }
-                Some(McapSink::create(out, &self.specs, &meta, args.split_s)?)
+                Some(McapSink::create(
+                    out,
+                    &self.specs,
+                    &meta,
+                    args.split_s,
+                    scene.clone(),
+                )?)
             }
             None => None,
         };
@@ -186,7 +197,7 @@ impl Process for RecorderMain {
                 }
                 let mut cfg = FlightConfig::new(dir.clone(), args.flight_s);
                 cfg.post_s = args.flight_post_s;
-                let f = Flight::new(cfg, &self.specs, &meta, &dep.name)?;
+                let f = Flight::new(cfg, &self.specs, &meta, &dep.name, scene)?;
                 tracing::info!(
                     dir = %dir.display(),
                     seconds = args.flight_s,

@@ -25,3 +25,4 @@ mod soak;
 mod status;
 mod stepped;
 mod topology;
+mod viz;
