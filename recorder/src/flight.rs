@@ -445,7 +445,11 @@ impl Flight {
 
     fn write(&self, triggers: &[Trigger], t0: Instant) -> Result<(PathBuf, DumpInfo), SinkError> {
         let path = self.next_path(triggers.first().map_or("dump", |t| t.kind));
-        let mut sink = McapSink::create(&path, &self.specs, &self.meta, None, self.scene.clone())?;
+        // written under a temporary name and renamed when complete: whoever watches the
+        // directory never opens half a file
+        let partial = path.with_extension("mcap.partial");
+        let mut sink =
+            McapSink::create(&partial, &self.specs, &self.meta, None, self.scene.clone())?;
         let (mut messages, mut first_ns, mut last_ns) = (0u64, u64::MAX, 0u64);
         for (c, ring) in self.rings.iter().enumerate() {
             let c = c as u16;
@@ -473,6 +477,8 @@ impl Flight {
         let json = serde_json::to_string(&info).map_err(|e| SinkError(e.to_string()))?;
         sink.metadata(META_FLIGHT, BTreeMap::from([("json".to_owned(), json)]))?;
         sink.finish(&[], &[])?;
+        std::fs::rename(&partial, &path)
+            .map_err(|e| SinkError(format!("{}: {e}", path.display())))?;
         Ok((path, info))
     }
 }
