@@ -26,3 +26,12 @@ mod status;
 mod stepped;
 mod topology;
 mod viz;
+
+/// Tests that record on the wall clock (and assert that the recorder drops nothing) or load
+/// both cores (stepped runs, as fast as they go) take this lock, so no two of them run at
+/// once: a stepped run beside a soak starved the soak's recorder (CI of 2026-12-23: 50 % of
+/// its samples dropped). The others still run two at a time.
+pub fn heavy() -> std::sync::MutexGuard<'static, ()> {
+    static HEAVY: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    HEAVY.lock().unwrap_or_else(|e| e.into_inner())
+}

@@ -78,6 +78,7 @@ fn note(line: String) {
 /// the EE error includes what Table I's gains leave of the plant's joint friction.
 #[test]
 fn redundancy_scenarios_track_and_report() {
+    let _heavy = crate::heavy();
     for sc in 1..=3u8 {
         for suffix in ["", "-no-tertiary"] {
             let name = format!("redundancy-s{sc}{suffix}");
@@ -117,6 +118,7 @@ fn redundancy_scenarios_track_and_report() {
 /// the law (no friction term) leave uncompensated.
 #[test]
 fn frictionless_scenario_1_tracks_to_a_fraction_of_a_millimetre() {
+    let _heavy = crate::heavy();
     let (_, rep) = run_and_report("redundancy-s1-frictionless", 20);
     let tr = &rep["sections"]["seed000"]["table"]["tracking"];
     let f = |k: &str| tr[k].as_f64().unwrap();
@@ -137,6 +139,7 @@ fn frictionless_scenario_1_tracks_to_a_fraction_of_a_millimetre() {
 /// the deployment (the paper's runs took 78.7 s on average), reported as Table III.
 #[test]
 fn door_scenarios_open_the_door_and_report_table_iii() {
+    let _heavy = crate::heavy();
     for name in ["door-opening", "door-opening-delay"] {
         let (up, rep) = run_and_report(name, 90);
         let t = &rep["sections"]["seed000"]["table"];

@@ -69,6 +69,7 @@ fn recorded(r: &serde_json::Value) -> Vec<(String, serde_json::Value)> {
 
 #[test]
 fn stepped_default_deployment_is_lockstep_and_reproducible() {
+    let _heavy = crate::heavy();
     // two deployments side by side: different names, same scenario
     let a = std::thread::spawn(|| stepped_run("stepped-a"));
     let b = std::thread::spawn(|| stepped_run("stepped-b"));
@@ -159,6 +160,7 @@ fn cmdline(pid: u32) -> String {
 
 #[test]
 fn a_participant_killed_mid_run_fails_the_stepped_run_by_name() {
+    let _heavy = crate::heavy();
     let name = unique_name("stepped-kill");
     let child = Command::new(bin_dir().join("tandem"))
         .args(["up", "--clock", "stepped", "--json", "--name", &name])
