@@ -228,6 +228,9 @@ pub struct SoakReport {
     pub channels: Vec<ChannelSoak>,
     pub min_recorded_ratio: f64,
     pub queue_drops: u64,
+    /// The recorder's writer thread: CPU time over wall time (1 = a whole core).
+    #[serde(default)]
+    pub writer_load: f64,
     pub recording: Option<String>,
     /// Every file of the recording, in order (`--split` seconds each).
     pub recording_files: Vec<String>,
@@ -871,8 +874,13 @@ fn summarise(
         }
     }
     let queue_drops: u64 = channels.iter().map(|c| c.queue_drops).sum();
+    let writer_load = recorder.map_or(0.0, |r| r.writer_load);
     if queue_drops > 0 {
-        failures.push(format!("recorder queue dropped {queue_drops} samples"));
+        // the writer's own load says which: a writer too slow for the deployment (near 1), or
+        // one the machine starved (well below 1: other work had the cores)
+        failures.push(format!(
+            "recorder queue dropped {queue_drops} samples (writer thread load {writer_load:.2} of a core)"
+        ));
     }
     let relay = [accuracy("t1", &r.relay_t1), accuracy("t2", &r.relay_t2)]
         .into_iter()
@@ -896,6 +904,7 @@ fn summarise(
         channels,
         min_recorded_ratio: min_ratio,
         queue_drops,
+        writer_load,
         recording: r.recording.clone(),
         recording_files: recorder.map_or_else(Vec::new, |r| r.files.clone()),
         checkpoints,
@@ -983,8 +992,8 @@ pub fn render(r: &SoakReport) -> String {
     }
     let _ = writeln!(
         s,
-        "recorded vs sent: min ratio {:.4} (teleop rx excluded: relay loss), queue drops {}",
-        r.min_recorded_ratio, r.queue_drops
+        "recorded vs sent: min ratio {:.4} (teleop rx excluded: relay loss), queue drops {}, writer load {:.3} of a core",
+        r.min_recorded_ratio, r.queue_drops, r.writer_load
     );
     if r.recording_files.len() > 1 {
         let _ = writeln!(s, "recording: {} files", r.recording_files.len());

@@ -7,7 +7,12 @@
 //! taps into the lock-free queue as it always does, the writer thread moves each entry into its
 //! channel's ring (a copy into a slot allocated and touched at start: the resident memory is
 //! the whole ring from the first second, so it does not grow over a run). A dump is written on
-//! the writer thread too, while the loop goes on filling the queue.
+//! the writer thread too, **in slices** ([`FlightConfig::dump_slice`] entries between two
+//! drains of the queue): the live recording and the rings go on while it is written, so a dump
+//! never stops the writer long enough to fill the queue. It walks every ring oldest first, all
+//! channels together by receive time, so it stays ahead of the overwriting as long as it is
+//! faster than real time; an entry overwritten before it was written is counted (`lost` in the
+//! file's metadata), never silently replaced by a newer one.
 //!
 //! **Triggers**, each written into the file's `tandem.flight` metadata with its time:
 //! - `estop`: an e-stop request on the control channel;
@@ -52,6 +57,8 @@ pub struct FlightConfig {
     /// status ring.
     pub status_hz: f64,
     pub max_processes: usize,
+    /// Entries a dump writes between two drains of the queue.
+    pub dump_slice: usize,
 }
 
 impl FlightConfig {
@@ -63,6 +70,7 @@ impl FlightConfig {
             silent_after_s: 1.0,
             status_hz: 12.0,
             max_processes: 16,
+            dump_slice: 2048,
         }
     }
 }
@@ -88,8 +96,13 @@ pub struct DumpInfo {
     pub messages: u64,
     pub first_ns: u64,
     pub last_ns: u64,
-    /// Wall-clock time the dump took to write, s.
+    /// Entries overwritten in their ring before the dump reached them (the dump was slower
+    /// than real time).
+    pub lost: u64,
+    /// Wall-clock time from the dump's start to its end, s, and the slices it was written in
+    /// (the live recording went on between them).
     pub write_s: f64,
+    pub slices: u64,
 }
 
 /// One channel's slots, typed by its payload (a ring of `Entry` would size every slot by the
@@ -106,12 +119,13 @@ enum Slots {
     Latched,
 }
 
-/// One channel's ring: `recv_ns[i]` and slot `i` belong together.
+/// One channel's ring: `recv_ns[i]` and slot `i` belong together. Entries are numbered from 0
+/// in the order they came; entry `a` lives in slot `a % capacity` until it is overwritten.
 struct Ring {
     slots: Slots,
     recv_ns: Vec<u64>,
-    /// Next slot to write.
-    head: usize,
+    /// Entries pushed so far (the next entry's number).
+    total: u64,
     len: usize,
     latched: Option<Entry>,
     /// Entries of the wrong payload type (never seen: the channel list gives each its type).
@@ -138,7 +152,7 @@ impl Ring {
         Self {
             slots,
             recv_ns: vec![0; cap],
-            head: 0,
+            total: 0,
             len: 0,
             latched: None,
             mismatched: 0,
@@ -165,7 +179,7 @@ impl Ring {
 
     /// Copies `e` into the next slot (the oldest goes). No allocation.
     fn push(&mut self, e: &Entry) {
-        let i = self.head;
+        let i = self.slot(self.total);
         match (&mut self.slots, &e.payload) {
             (Slots::Latched, _) => {
                 self.latched = Some(*e);
@@ -184,14 +198,27 @@ impl Ring {
             }
         }
         self.recv_ns[i] = e.recv_ns;
-        self.head = (i + 1) % self.capacity();
+        self.total += 1;
         self.len = (self.len + 1).min(self.capacity());
     }
 
-    /// Entry `k` of the ring, oldest first.
-    fn get(&self, channel: u16, k: usize) -> Entry {
-        let cap = self.capacity();
-        let i = (self.head + cap - self.len + k) % cap;
+    fn slot(&self, a: u64) -> usize {
+        (a % self.capacity().max(1) as u64) as usize
+    }
+
+    /// The number of the oldest entry held.
+    fn oldest(&self) -> u64 {
+        self.total - self.len as u64
+    }
+
+    /// The receive time of entry `a` (held: `oldest() <= a < total`).
+    fn recv_of(&self, a: u64) -> u64 {
+        self.recv_ns[self.slot(a)]
+    }
+
+    /// Entry `a` (held: `oldest() <= a < total`).
+    fn get(&self, channel: u16, a: u64) -> Entry {
+        let i = self.slot(a);
         let payload = match &self.slots {
             Slots::State(v) => Payload::State(v[i]),
             Slots::Command(v) => Payload::Command(v[i]),
@@ -235,6 +262,8 @@ pub struct Flight {
     /// Newest receive time seen, ns: the flight recorder's "now".
     now_ns: u64,
     next_node_check: Instant,
+    /// The dump being written, slice by slice.
+    job: Option<DumpJob>,
     /// Files written.
     pub dumps: Vec<PathBuf>,
     /// Dumps that could not be written (the reason is logged).
@@ -294,6 +323,7 @@ impl Flight {
             pending: Vec::with_capacity(MAX_PENDING),
             now_ns: 0,
             next_node_check: Instant::now() + NODE_CHECK,
+            job: None,
             dumps: Vec::new(),
             dump_errors: 0,
         })
@@ -392,34 +422,131 @@ impl Flight {
                 }
             }
         }
+        if self.job.is_some() {
+            self.step();
+            return;
+        }
         let due = self
             .pending
             .first()
             .is_some_and(|t| self.now_ns >= t.at_ns.saturating_add((self.cfg.post_s * 1e9) as u64));
         if due {
-            self.dump();
+            self.start_dump();
+            self.step();
         }
     }
 
-    /// Writes a pending trigger at once (the recorder is stopping) and disarms.
+    /// A dump is being written (the writer thread then drains without pausing).
+    pub fn dumping(&self) -> bool {
+        self.job.is_some()
+    }
+
+    /// Completes the dump being written and writes a pending trigger at once (the recorder is
+    /// stopping), then disarms.
     pub fn finish(&mut self) {
         let _ = std::fs::remove_file(armed_path(&self.cfg.dir, &self.deployment));
+        while self.job.is_some() {
+            self.step();
+        }
         if !self.pending.is_empty() {
-            self.dump();
+            self.start_dump();
+            while self.job.is_some() {
+                self.step();
+            }
         }
     }
 
-    /// Writes every ring to a new file with the pending triggers in its metadata.
-    fn dump(&mut self) {
+    /// Opens the next dump's file for the pending triggers; the rings' present contents are
+    /// what it will hold.
+    fn start_dump(&mut self) {
         let triggers: Vec<Trigger> = self.pending.drain(..).collect();
-        let t0 = Instant::now();
-        match self.write(&triggers, t0) {
+        let path = self.next_path(triggers.first().map_or("dump", |t| t.kind));
+        // written under a temporary name and renamed when complete: whoever watches the
+        // directory never opens half a file
+        let partial = path.with_extension("mcap.partial");
+        let mut sink =
+            match McapSink::create(&partial, &self.specs, &self.meta, None, self.scene.clone()) {
+                Ok(s) => s,
+                Err(e) => {
+                    self.dump_errors += 1;
+                    tracing::error!("flight recorder dump failed: {e}");
+                    return;
+                }
+            };
+        let mut messages = 0;
+        for r in &self.rings {
+            if let Some(e) = &r.latched {
+                sink.write(e);
+                messages += 1;
+            }
+        }
+        self.job = Some(DumpJob {
+            next: self.rings.iter().map(Ring::oldest).collect(),
+            end: self.rings.iter().map(|r| r.total).collect(),
+            triggers,
+            path,
+            partial,
+            sink,
+            messages,
+            first_ns: u64::MAX,
+            last_ns: 0,
+            lost: 0,
+            slices: 0,
+            t0: Instant::now(),
+        });
+    }
+
+    /// Writes the next slice of the dump, oldest entries first over all channels; closes the
+    /// file when every ring is written.
+    fn step(&mut self) {
+        let Some(job) = &mut self.job else {
+            return;
+        };
+        job.slices += 1;
+        let mut budget = self.cfg.dump_slice.max(1);
+        while budget > 0 {
+            // the channel whose next entry is oldest (a few channels: a scan is cheapest)
+            let mut pick: Option<(usize, u64)> = None;
+            for (c, r) in self.rings.iter().enumerate() {
+                // entries overwritten since the dump started are lost, not replaced
+                if job.next[c] < r.oldest() {
+                    job.lost += r.oldest().min(job.end[c]) - job.next[c];
+                    job.next[c] = r.oldest().min(job.end[c]);
+                }
+                if job.next[c] < job.end[c] {
+                    let t = r.recv_of(job.next[c]);
+                    if pick.is_none_or(|(_, best)| t < best) {
+                        pick = Some((c, t));
+                    }
+                }
+            }
+            let Some((c, t)) = pick else {
+                break;
+            };
+            let e = self.rings[c].get(c as u16, job.next[c]);
+            job.sink.write(&e);
+            job.next[c] += 1;
+            job.messages += 1;
+            job.first_ns = job.first_ns.min(t);
+            job.last_ns = job.last_ns.max(t);
+            budget -= 1;
+        }
+        if budget == 0 {
+            return;
+        }
+        let Some(job) = self.job.take() else {
+            return;
+        };
+        let kind = job.triggers.first().map_or("dump", |t| t.kind);
+        match job.close(&self.cfg) {
             Ok((path, info)) => {
                 tracing::warn!(
                     file = %path.display(),
                     messages = info.messages,
+                    lost = info.lost,
                     write_s = info.write_s,
-                    trigger = triggers[0].kind,
+                    slices = info.slices,
+                    trigger = kind,
                     "flight recorder dump written"
                 );
                 self.dumps.push(path);
@@ -439,47 +566,49 @@ impl Flight {
         self.cfg.dir.join(format!(
             "{}-flight-{unix}-{:03}-{kind}.mcap",
             self.deployment,
-            self.dumps.len() + 1
+            self.dumps.len() + self.dump_errors as usize + 1
         ))
     }
+}
 
-    fn write(&self, triggers: &[Trigger], t0: Instant) -> Result<(PathBuf, DumpInfo), SinkError> {
-        let path = self.next_path(triggers.first().map_or("dump", |t| t.kind));
-        // written under a temporary name and renamed when complete: whoever watches the
-        // directory never opens half a file
-        let partial = path.with_extension("mcap.partial");
-        let mut sink =
-            McapSink::create(&partial, &self.specs, &self.meta, None, self.scene.clone())?;
-        let (mut messages, mut first_ns, mut last_ns) = (0u64, u64::MAX, 0u64);
-        for (c, ring) in self.rings.iter().enumerate() {
-            let c = c as u16;
-            if let Some(e) = &ring.latched {
-                sink.write(e);
-                messages += 1;
-            }
-            for k in 0..ring.len {
-                let e = ring.get(c, k);
-                first_ns = first_ns.min(e.recv_ns);
-                last_ns = last_ns.max(e.recv_ns);
-                sink.write(&e);
-                messages += 1;
-            }
-        }
+/// A dump being written: its file, and per ring the next entry to write and the end (the
+/// ring's count when the dump started: what came later is not part of it).
+struct DumpJob {
+    triggers: Vec<Trigger>,
+    path: PathBuf,
+    partial: PathBuf,
+    sink: McapSink,
+    next: Vec<u64>,
+    end: Vec<u64>,
+    messages: u64,
+    first_ns: u64,
+    last_ns: u64,
+    lost: u64,
+    slices: u64,
+    t0: Instant,
+}
+
+impl DumpJob {
+    /// Writes the `tandem.flight` metadata, closes the file and gives it its final name.
+    fn close(mut self, cfg: &FlightConfig) -> Result<(PathBuf, DumpInfo), SinkError> {
         let info = DumpInfo {
-            triggers: triggers.to_vec(),
-            window_s: self.cfg.window_s,
-            post_s: self.cfg.post_s,
-            messages,
-            first_ns: if messages == 0 { 0 } else { first_ns },
-            last_ns,
-            write_s: t0.elapsed().as_secs_f64(),
+            triggers: self.triggers,
+            window_s: cfg.window_s,
+            post_s: cfg.post_s,
+            messages: self.messages,
+            first_ns: if self.last_ns == 0 { 0 } else { self.first_ns },
+            last_ns: self.last_ns,
+            lost: self.lost,
+            write_s: self.t0.elapsed().as_secs_f64(),
+            slices: self.slices,
         };
         let json = serde_json::to_string(&info).map_err(|e| SinkError(e.to_string()))?;
-        sink.metadata(META_FLIGHT, BTreeMap::from([("json".to_owned(), json)]))?;
-        sink.finish(&[], &[])?;
-        std::fs::rename(&partial, &path)
-            .map_err(|e| SinkError(format!("{}: {e}", path.display())))?;
-        Ok((path, info))
+        self.sink
+            .metadata(META_FLIGHT, BTreeMap::from([("json".to_owned(), json)]))?;
+        self.sink.finish(&[], &[])?;
+        std::fs::rename(&self.partial, &self.path)
+            .map_err(|e| SinkError(format!("{}: {e}", self.path.display())))?;
+        Ok((self.path, info))
     }
 }
 
@@ -540,7 +669,8 @@ mod tests {
             r.push(&state(i, i * 10));
         }
         assert_eq!(r.len, 4);
-        let got: Vec<u64> = (0..4).map(|k| r.get(0, k).recv_ns).collect();
+        assert_eq!((r.oldest(), r.total), (2, 6));
+        let got: Vec<u64> = (2..6).map(|a| r.get(0, a).recv_ns).collect();
         assert_eq!(got, [30, 40, 50, 60]);
         // a payload of the wrong type is refused and counted
         let mut c = JointCommand::zeroed();
@@ -637,5 +767,94 @@ mod tests {
         let meta = rec.flight.expect("tandem.flight metadata");
         assert!(meta.contains("watchdog-trip"), "{meta}");
         assert!(meta.contains("a (trips 1)"), "{meta}");
+    }
+
+    /// Pushes 1000 Hz states and ticks, a dump request at 1.6 s, until the dump is written;
+    /// `per_tick` states per tick. Returns the dump's states (seq numbers) and its metadata.
+    fn dump_while_recording(slice: usize, per_tick: u64, tag: &str) -> (Vec<u64>, String, u64) {
+        let dir = std::env::temp_dir().join(format!("flight-{tag}-{}", std::process::id()));
+        let specs = [
+            spec("s", PayloadKind::State, Some(1000.0)),
+            spec("control", PayloadKind::Control, None),
+        ];
+        let mut cfg = FlightConfig::new(dir.clone(), 1.0);
+        cfg.post_s = 0.0;
+        cfg.dump_slice = slice;
+        let mut f = Flight::new(cfg, &specs, &BTreeMap::new(), tag, Default::default()).unwrap();
+        let ms = 1_000_000u64;
+        let cap = f.rings[0].capacity() as u64;
+        let mut started_at = None;
+        let mut i = 0u64;
+        while f.dumps.is_empty() && i < 100_000 {
+            for _ in 0..per_tick {
+                i += 1;
+                f.push(&state(i, i * ms));
+            }
+            if i == 1600 {
+                let mut c = ControlRequest::zeroed();
+                c.header = Header::valid(1, i * ms, 3);
+                c.command = control_command::DUMP;
+                f.push(&Entry {
+                    channel: 1,
+                    recv_ns: i * ms,
+                    payload: Payload::Control(c),
+                });
+            }
+            f.tick();
+            if f.dumping() && started_at.is_none() {
+                started_at = Some(i);
+            }
+        }
+        let started_at = started_at.expect("the dump started");
+        assert!(started_at - 1600 < per_tick + 1, "due at once (post 0 s)");
+        let bytes = std::fs::read(&f.dumps[0]).unwrap();
+        let mut seqs = Vec::new();
+        let rec = crate::read::scan(
+            &bytes,
+            |t| t == "s",
+            |_, m| seqs.push(m.value["header"]["seq"].as_u64().unwrap()),
+        )
+        .unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        assert!(f.dump_errors == 0);
+        // what the ring held when the dump started: the last `cap` states up to then
+        assert!(started_at > cap);
+        (
+            seqs,
+            rec.flight.expect("tandem.flight metadata"),
+            started_at - cap + 1,
+        )
+    }
+
+    #[test]
+    fn a_dump_written_in_slices_holds_the_window_at_its_start_while_recording_goes_on() {
+        // 64 entries a slice, 10 new ones a tick: faster than real time, nothing lost
+        let (seqs, meta, first) = dump_while_recording(64, 10, "slices");
+        let cap = seqs.len() as u64;
+        assert_eq!(cap, (1000.0f64 * 1.0 * 1.1).ceil() as u64 + 16, "{meta}");
+        let want: Vec<u64> = (first..first + cap).collect();
+        assert_eq!(
+            seqs, want,
+            "oldest first, none missing, none newer than the start"
+        );
+        assert!(meta.contains("\"lost\":0"), "{meta}");
+        assert!(
+            !meta.contains("\"slices\":1,"),
+            "written in several slices: {meta}"
+        );
+    }
+
+    #[test]
+    fn a_dump_slower_than_real_time_counts_what_was_overwritten() {
+        // 4 entries a slice, 10 new ones a tick: the overwriting overtakes the dump
+        let (seqs, meta, first) = dump_while_recording(4, 10, "slow");
+        let v: serde_json::Value = serde_json::from_str(&meta).unwrap();
+        let lost = v["lost"].as_u64().unwrap();
+        assert!(lost > 0, "{meta}");
+        let cap = (1000.0f64 * 1.0 * 1.1).ceil() as u64 + 16;
+        assert_eq!(seqs.len() as u64 + lost, cap, "{meta}");
+        // what was written is in order and from the window at the start
+        assert!(seqs.windows(2).all(|w| w[0] < w[1]));
+        assert!(seqs[0] >= first && *seqs.last().unwrap() < first + cap);
     }
 }

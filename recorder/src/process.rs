@@ -211,11 +211,7 @@ impl Process for RecorderMain {
         let dumps = Arc::new(AtomicU64::new(0));
         let queue = Arc::new(ArrayQueue::new(args.queue));
         self.writer = Some(writer::spawn(
-            Outputs {
-                recording,
-                flight,
-                dumps: Arc::clone(&dumps),
-            },
+            Outputs::new(recording, flight, Arc::clone(&dumps)),
             Arc::clone(&queue),
             Arc::clone(&self.done),
         )?);
@@ -318,6 +314,12 @@ impl Process for RecorderMain {
             rec.high_water,
             stats,
         );
+        figures.writer_cpu_s = outputs.cpu_s;
+        figures.writer_load = if outputs.wall_s > 0.0 {
+            outputs.cpu_s / outputs.wall_s
+        } else {
+            0.0
+        };
         if let (Some(f), Some(dir)) = (&outputs.flight, &self.args.flight_dir) {
             figures.flight = Some(crate::summary::FlightSummary::of(
                 f,

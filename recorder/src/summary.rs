@@ -21,6 +21,12 @@ pub struct RecorderSummary {
     /// Samples dropped because the queue was full, over every channel.
     pub queue_drops: u64,
     pub channels: Vec<ChannelStats>,
+    /// CPU time of the writer thread (encoding, compression, derived channels, flight rings
+    /// and dumps), s, and its load: CPU time over its wall time (1 = one whole core).
+    #[serde(default)]
+    pub writer_cpu_s: f64,
+    #[serde(default)]
+    pub writer_load: f64,
     /// The flight recorder (`--flight-dir`), if it ran.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub flight: Option<FlightSummary>,
@@ -71,6 +77,8 @@ impl RecorderSummary {
             queue_high_water: queue_high_water as u64,
             queue_drops: channels.iter().map(|c| c.queue_drops).sum(),
             channels,
+            writer_cpu_s: 0.0,
+            writer_load: 0.0,
             flight: None,
         }
     }

@@ -24,6 +24,7 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
+use tandem_runtime::clock::{monotonic_ns, thread_cpu_ns};
 
 /// MCAP metadata record holding the deployment (`toml`, `dir`, `name`, `rate_hz`).
 pub const META_DEPLOYMENT: &str = "tandem.deployment";
@@ -449,11 +450,33 @@ pub struct Outputs {
     pub flight: Option<crate::flight::Flight>,
     /// Flight-recorder dumps written so far (read by the loop for its status record).
     pub dumps: Arc<AtomicU64>,
+    /// The writer thread's CPU time and wall time, s, measured when it hands the outputs back:
+    /// their ratio is its load (1 = a whole core; above the machine's spare share, the queue
+    /// fills and drops).
+    pub cpu_s: f64,
+    pub wall_s: f64,
+}
+
+impl Outputs {
+    pub fn new(
+        recording: Option<McapSink>,
+        flight: Option<crate::flight::Flight>,
+        dumps: Arc<AtomicU64>,
+    ) -> Self {
+        Self {
+            recording,
+            flight,
+            dumps,
+            cpu_s: 0.0,
+            wall_s: 0.0,
+        }
+    }
 }
 
 impl Outputs {
     /// Empties `queue` into the outputs until `done` is set and the queue is empty; the
-    /// flight recorder's checks run between drains (and every 1024 entries of a long one).
+    /// flight recorder's checks and a slice of the dump it is writing run between drains (and
+    /// every 1024 entries of a long one).
     pub fn drain_until(&mut self, queue: &ArrayQueue<Entry>, done: &AtomicBool) {
         loop {
             let mut n = 0u32;
@@ -478,7 +501,10 @@ impl Outputs {
                     }
                     return;
                 }
-                std::thread::sleep(std::time::Duration::from_millis(2));
+                // a dump being written goes on at once (it is written between drains)
+                if !self.flight.as_ref().is_some_and(|f| f.dumping()) {
+                    std::thread::sleep(std::time::Duration::from_millis(2));
+                }
             }
         }
     }
@@ -500,7 +526,10 @@ pub fn spawn(
     std::thread::Builder::new()
         .name("mcap-writer".into())
         .spawn(move || {
+            let (cpu0, wall0) = (thread_cpu_ns(), monotonic_ns());
             out.drain_until(&queue, &done);
+            out.cpu_s = thread_cpu_ns().saturating_sub(cpu0) as f64 * 1e-9;
+            out.wall_s = monotonic_ns().saturating_sub(wall0) as f64 * 1e-9;
             out
         })
         .map_err(|e| SinkError(format!("cannot start the writer thread: {e}")))

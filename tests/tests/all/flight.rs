@@ -13,6 +13,9 @@
 //! On a loaded machine a site's own stall rule may trip on its own: a real watchdog trip, and
 //! the flight recorder dumps it too, so the test looks for the dumps it caused, not for a count.
 //!
+//! A dump is written in slices while the recording goes on: none of its entries is lost to the
+//! rings' overwriting (`lost` 0 in its metadata).
+//!
 //! Every file is read back with the recorder's own reader (the MCAP crate); counts, names and
 //! time spans are asserted, no timing is gated.
 
@@ -115,6 +118,9 @@ fn flight_recorder_dumps_on_a_death_and_on_request_but_not_at_the_stop() {
         "{meta:#}"
     );
     assert!(kinds.contains(&"watchdog-trip"), "{meta:#}");
+    // written in slices between the queue's drains, always ahead of the rings' overwriting
+    assert_eq!(meta["lost"], 0, "{meta:#}");
+    assert!(meta["slices"].as_u64().unwrap() > 1, "{meta:#}");
     // the ring: the seconds before (≥ 5 s of the 6 s run), and the 2 s after the trigger
     assert!(span > 5.0, "the dump spans {span} s: {meta:#}");
     let states = count(&counts, "/device/phantom/state");
