@@ -875,11 +875,13 @@ fn summarise(
     }
     let queue_drops: u64 = channels.iter().map(|c| c.queue_drops).sum();
     let writer_load = recorder.map_or(0.0, |r| r.writer_load);
-    if queue_drops > 0 {
-        // the writer's own load says which: a writer too slow for the deployment (near 1), or
-        // one the machine starved (well below 1: other work had the cores)
+    if let (Some(rec), true) = (recorder, queue_drops > 0) {
+        // the writer's own figures say which: too slow for the deployment (load near 1),
+        // blocked in a file write (a long entry), or starved by the scheduler (a late wake)
         failures.push(format!(
-            "recorder queue dropped {queue_drops} samples (writer thread load {writer_load:.2} of a core)"
+            "recorder queue dropped {queue_drops} samples (writer thread: load {writer_load:.2} \
+             of a core, longest entry {:.1} ms, latest wake {:.1} ms late, SCHED_FIFO {:?})",
+            rec.writer_longest_entry_ms, rec.writer_longest_late_wake_ms, rec.writer_fifo_priority
         ));
     }
     let relay = [accuracy("t1", &r.relay_t1), accuracy("t2", &r.relay_t2)]

@@ -214,6 +214,9 @@ impl Process for RecorderMain {
             Outputs::new(recording, flight, Arc::clone(&dumps)),
             Arc::clone(&queue),
             Arc::clone(&self.done),
+            // real-time deployments: above ordinary work, below every loop
+            (self.setup.dep.rt.mode != tandem_runtime::config::RtMode::Off)
+                .then_some(writer::WRITER_FIFO_PRIORITY),
         )?);
         let n = self.specs.len();
         let mut rec = Recorder {
@@ -315,6 +318,9 @@ impl Process for RecorderMain {
             stats,
         );
         figures.writer_cpu_s = outputs.cpu_s;
+        figures.writer_fifo_priority = outputs.fifo_priority;
+        figures.writer_longest_entry_ms = outputs.longest_entry_ns as f64 * 1e-6;
+        figures.writer_longest_late_wake_ms = outputs.longest_late_wake_ns as f64 * 1e-6;
         figures.writer_load = if outputs.wall_s > 0.0 {
             outputs.cpu_s / outputs.wall_s
         } else {

@@ -27,6 +27,15 @@ pub struct RecorderSummary {
     pub writer_cpu_s: f64,
     #[serde(default)]
     pub writer_load: f64,
+    /// The writer thread's SCHED_FIFO priority (none: unprivileged, or `rt.mode = "off"`).
+    #[serde(default)]
+    pub writer_fifo_priority: Option<u8>,
+    /// The writer's longest time on one entry (a blocked file write, a dump slice, preemption)
+    /// and its latest wake from a pause between drains (starved by the scheduler), ms.
+    #[serde(default)]
+    pub writer_longest_entry_ms: f64,
+    #[serde(default)]
+    pub writer_longest_late_wake_ms: f64,
     /// The flight recorder (`--flight-dir`), if it ran.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub flight: Option<FlightSummary>,
@@ -79,6 +88,9 @@ impl RecorderSummary {
             channels,
             writer_cpu_s: 0.0,
             writer_load: 0.0,
+            writer_fifo_priority: None,
+            writer_longest_entry_ms: 0.0,
+            writer_longest_late_wake_ms: 0.0,
             flight: None,
         }
     }

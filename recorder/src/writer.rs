@@ -455,7 +455,17 @@ pub struct Outputs {
     /// fills and drops).
     pub cpu_s: f64,
     pub wall_s: f64,
+    /// The writer thread's SCHED_FIFO priority, if it got one.
+    pub fifo_priority: Option<u8>,
+    /// The longest time one entry took (encoding, a file write that blocked, a dump slice, or
+    /// the thread preempted meanwhile), and the latest the thread woke from its pause between
+    /// drains (the scheduler starved it), ns: which of the two was long says why a queue filled.
+    pub longest_entry_ns: u64,
+    pub longest_late_wake_ns: u64,
 }
+
+/// The writer's pause when the queue is empty.
+const PAUSE_NS: u64 = 2_000_000;
 
 impl Outputs {
     pub fn new(
@@ -469,6 +479,9 @@ impl Outputs {
             dumps,
             cpu_s: 0.0,
             wall_s: 0.0,
+            fifo_priority: None,
+            longest_entry_ns: 0,
+            longest_late_wake_ns: 0,
         }
     }
 }
@@ -480,6 +493,7 @@ impl Outputs {
     pub fn drain_until(&mut self, queue: &ArrayQueue<Entry>, done: &AtomicBool) {
         loop {
             let mut n = 0u32;
+            let mut t = monotonic_ns();
             while let Some(e) = queue.pop() {
                 if let Some(r) = &mut self.recording {
                     r.write(&e);
@@ -491,6 +505,9 @@ impl Outputs {
                 if n.is_multiple_of(1024) {
                     self.tick();
                 }
+                let now = monotonic_ns();
+                self.longest_entry_ns = self.longest_entry_ns.max(now.saturating_sub(t));
+                t = now;
             }
             self.tick();
             if n == 0 {
@@ -503,7 +520,10 @@ impl Outputs {
                 }
                 // a dump being written goes on at once (it is written between drains)
                 if !self.flight.as_ref().is_some_and(|f| f.dumping()) {
-                    std::thread::sleep(std::time::Duration::from_millis(2));
+                    let t = monotonic_ns();
+                    std::thread::sleep(std::time::Duration::from_nanos(PAUSE_NS));
+                    let late = monotonic_ns().saturating_sub(t + PAUSE_NS);
+                    self.longest_late_wake_ns = self.longest_late_wake_ns.max(late);
                 }
             }
         }
@@ -517,15 +537,29 @@ impl Outputs {
     }
 }
 
+/// SCHED_FIFO priority of the writer thread when the deployment runs real-time: the lowest,
+/// so that no ordinary process (a build, a test harness) can starve it into queue drops while
+/// every loop still preempts it. Its load is a few per cent of a core (`writer_load`).
+pub const WRITER_FIFO_PRIORITY: u8 = 1;
+
 /// The writer thread: owns the outputs while the loop runs, hands them back when `done` is set.
+/// `fifo`: its SCHED_FIFO priority, if any (refused when unprivileged: it then runs as an
+/// ordinary thread, and says so in the summary).
 pub fn spawn(
     mut out: Outputs,
     queue: Arc<ArrayQueue<Entry>>,
     done: Arc<AtomicBool>,
+    fifo: Option<u8>,
 ) -> Result<std::thread::JoinHandle<Outputs>, SinkError> {
     std::thread::Builder::new()
         .name("mcap-writer".into())
         .spawn(move || {
+            if let Some(p) = fifo {
+                match tandem_runtime::rt::set_thread_fifo(p) {
+                    Ok(()) => out.fifo_priority = Some(p),
+                    Err(e) => tracing::debug!("writer thread: {e}; it runs unprioritised"),
+                }
+            }
             let (cpu0, wall0) = (thread_cpu_ns(), monotonic_ns());
             out.drain_until(&queue, &done);
             out.cpu_s = thread_cpu_ns().saturating_sub(cpu0) as f64 * 1e-9;

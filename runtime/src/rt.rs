@@ -31,6 +31,13 @@ impl core::fmt::Display for RtError {
 }
 impl std::error::Error for RtError {}
 
+/// Puts the calling thread under SCHED_FIFO at `priority` (a worker beside a loop, e.g. the
+/// recorder's writer at 1: above every ordinary process, below every loop). Unprivileged:
+/// EPERM, and the error says what to grant.
+pub fn set_thread_fifo(priority: u8) -> Result<(), String> {
+    set_fifo(priority)
+}
+
 fn set_fifo(priority: u8) -> Result<(), String> {
     let param = libc::sched_param {
         sched_priority: i32::from(priority),
