@@ -73,6 +73,11 @@ struct Outcome {
     /// Largest |τ − τ_hold|/τ_max of the arm on the first cycle after the fault's hold, τ_hold
     /// the plant's safe input at that moment (what the plant measures on a resume).
     resume_ratio: f64,
+    /// The robot's task origin (EE, MP) just before the fault, at the end, and its largest
+    /// step in one cycle after the resume, m.
+    origin_before: Option<([f64; 3], [f64; 2])>,
+    origin_end: ([f64; 3], [f64; 2]),
+    origin_step_max_m: f64,
 }
 
 /// A robot-site fault during the run: at `at_s` the robot controller stops for `hold_s` (the
@@ -83,6 +88,13 @@ struct Fault {
     at_s: f64,
     hold_s: f64,
     restart: bool,
+    /// The plant restarts too, in its initial pose (what the chaos soak's plant kill does).
+    plant_reset: bool,
+}
+
+fn origin_of(rob: &Seed000Robot) -> ([f64; 3], [f64; 2]) {
+    let (e, m) = rob.origin();
+    ([e.x, e.y, e.z], [m.x, m.y])
 }
 
 /// Runs the deployment `file` for `seconds`, printing a trace every `trace_s` (0: none); the
@@ -176,12 +188,21 @@ fn run(file: &str, seconds: f64, trace_s: f64, fault: Option<Fault>) -> Outcome 
         let held =
             fault.is_some_and(|f| t >= f.at_s - 0.5 * dt && t < f.at_s + f.hold_s - 0.5 * dt);
         let resumed = fault.is_some_and(|f| (t - f.at_s - f.hold_s).abs() < 0.5 * dt);
+        if fault.is_some_and(|f| (t - f.at_s).abs() < 0.5 * dt) {
+            out.origin_before = Some(origin_of(&rob));
+        }
         if resumed {
             if fault.is_some_and(|f| f.restart) {
                 rob = Seed000Robot::new(&gains, ctl.robot_options()).expect("robot");
             }
+            if fault.is_some_and(|f| f.plant_reset) {
+                plant = Plant::new(PlantConfig::for_plant(&dep.plants[0]).expect("plant"));
+                ri.q_re.copy_from_slice(plant.q.as_slice());
+                ri.v_re.copy_from_slice(plant.v.as_slice());
+            }
             rob.activate(&ri);
         }
+        let origin_prev = origin_of(&rob);
         op.step(&oi, &mut oo);
         to_robot.push_back(oo.packet);
         if held {
@@ -193,6 +214,18 @@ fn run(file: &str, seconds: f64, trace_s: f64, fault: Option<Fault>) -> Outcome 
             continue;
         }
         rob.step(&ri, &mut ro);
+        if fault.is_some_and(|f| t > f.at_s + f.hold_s) {
+            let o = origin_of(&rob);
+            let d = (0..3)
+                .map(|i| (o.0[i] - origin_prev.0[i]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            let dm = (0..2)
+                .map(|i| (o.1[i] - origin_prev.1[i]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            out.origin_step_max_m = out.origin_step_max_m.max(d).max(dm);
+        }
         to_op.push_back(ro.packet);
         phantom.write(&oo.torque[0]);
         panto.write(&oo.torque[1]);
@@ -256,6 +289,7 @@ fn run(file: &str, seconds: f64, trace_s: f64, fault: Option<Fault>) -> Outcome 
         }
     }
     out.collisions = plant.obstacle.collisions;
+    out.origin_end = origin_of(&rob);
     let (scenario, _) = dep.resolved_scenario(&dir).expect("scenario");
     out.success_deg = scenario
         .get("success_door_angle_deg")
@@ -293,6 +327,7 @@ fn robot_reactivation_mid_task_keeps_the_origin() {
         at_s: 5.0,
         hold_s: 0.0,
         restart: false,
+        plant_reset: false,
     };
     check(&run("door-opening-delay.toml", 42.0, 0.0, Some(f)));
 }
@@ -308,10 +343,46 @@ fn robot_stall_and_restart_resume_without_a_torque_jump() {
             at_s: 5.0,
             hold_s: 0.3,
             restart,
+            plant_reset: false,
         };
         let r = run("door-opening-delay.toml", 42.0, 0.0, Some(f));
         eprintln!("restart {restart}: {r:?}");
         assert!(r.resume_ratio <= 0.25, "restart {restart}: {r:?}");
         check(&r);
+        if !restart {
+            // the re-indexed origin walked back: the task's correspondence is the first one
+            assert_eq!(Some(r.origin_end), r.origin_before, "{r:?}");
+        }
     }
+}
+
+/// The plant restarted mid-task in its initial pose while the robot site kept running (the
+/// chaos soak's plant kill): the law re-activates, the origin re-indexes against the operators'
+/// packets so that the coupling error is zero (before, the first torques were 1.35–1.75 of the
+/// limits; here 0.47 without the re-indexing, 0.23 with it: what is left is the operators' own
+/// motion at that moment), and walks back to the task's correspondence at `REINDEX_RETURN_M_S`
+/// at most. No task outcome is asserted: the restarted plant's door is shut again and its MP
+/// walks back across the obstacle's corner (a plant that forgets the world is not a task).
+#[test]
+fn plant_restarted_in_another_pose_resumes_without_a_torque_jump() {
+    // at the handle (the MP 0.6 m from its start): the restarted plant is that far from the
+    // operators' correspondence; 42 s gives the origin time to walk back
+    let f = Fault {
+        at_s: 20.0,
+        hold_s: 1.0,
+        restart: false,
+        plant_reset: true,
+    };
+    let r = run("door-opening-delay.toml", 42.0, 0.0, Some(f));
+    eprintln!("{r:?}");
+    assert_eq!(r.diverged_at_s, None);
+    assert!(r.resume_ratio <= 0.25, "{r:?}");
+    let bound = tandem_daemon::controller::seed000::REINDEX_RETURN_M_S * 1e-3;
+    assert!(r.origin_step_max_m > 0.0, "the origin moved back: {r:?}");
+    assert!(r.origin_step_max_m <= bound * (1.0 + 1e-9), "{r:?}");
+    assert_eq!(
+        Some(r.origin_end),
+        r.origin_before,
+        "back to the first correspondence: {r:?}"
+    );
 }

@@ -20,7 +20,13 @@
 //!   shifted the MP by 0.1 m). The filters and the adaptive law restart from the measurement.
 //!   In teleop the robot site indexes its origin once more, against the first fresh operator
 //!   packet (x_re = k_p x̃_lo at that instant): a robot site restarted mid-task re-couples
-//!   without a jump (at a normal start x̃_lo ≈ 0 and nothing changes).
+//!   without a jump (at a normal start x̃_lo ≈ 0 and nothing changes). That first indexing is
+//!   the task's correspondence. After a re-activation the robot site re-indexes against the
+//!   next fresh packet *for the moment only*: the coupling error starts at zero (a plant
+//!   restarted in another pose, an operator who moved during the outage) and the origin then
+//!   walks back to the correspondence at [`REINDEX_RETURN_M_S`] (5 cm/s), so no offset stays
+//!   and nothing jumps (the chaos soak's plant restarts resumed at 1.35–1.75 of the arm's
+//!   torque limits before).
 //! - **Device → teleop frames.** Each device's FK frame is rotated into its task's teleop frame
 //!   ([`TaskFrames`](crate::config::TaskFrames), from the scenario's `frame_rotation`) before
 //!   any law sees it: x, J, J̇ and the handle force alike, so the torques computed with R·J need
@@ -82,4 +88,4 @@ pub use guard::{
 };
 pub use operator::{OperatorDiag, Seed000Operator};
 pub use params::{parameter_bounds, wmm_nominal, THETA0_FRACTION};
-pub use robot::{Mode, RobotDiag, RobotOptions, Seed000Robot};
+pub use robot::{Mode, RobotDiag, RobotOptions, Seed000Robot, REINDEX_RETURN_M_S};

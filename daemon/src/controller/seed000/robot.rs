@@ -106,8 +106,12 @@ impl<E, const N: usize> RobotTask<E, N> {
 /// pose held while the operator link is lost.
 #[derive(Debug, Clone, Copy)]
 struct TaskPoint<const N: usize> {
-    /// The FK position at the first activation, re-indexed once in teleop (see the module doc).
+    /// The origin the coordinates are relative to now: the FK position at the first activation,
+    /// indexed once in teleop (see the module doc), re-indexed at a re-activation and then
+    /// moving back to `home` at [`REINDEX_RETURN_M_S`].
     offset: SVector<f64, N>,
+    /// The origin of the first indexing: the operator-to-robot correspondence of the task.
+    home: SVector<f64, N>,
     hold: SVector<f64, N>,
 }
 
@@ -115,10 +119,35 @@ impl<const N: usize> Default for TaskPoint<N> {
     fn default() -> Self {
         Self {
             offset: SVector::zeros(),
+            home: SVector::zeros(),
             hold: SVector::zeros(),
         }
     }
 }
+
+impl<const N: usize> TaskPoint<N> {
+    /// Moves the origin towards `home` by at most `step` m (exactly `home` when within it).
+    fn return_home(&mut self, step: f64) {
+        let d = self.home - self.offset;
+        let n = d.norm();
+        if n <= step {
+            self.offset = self.home;
+        } else {
+            self.offset += d * (step / n);
+        }
+    }
+}
+
+/// Speed at which a re-indexed task origin moves back to the task's first correspondence, m/s
+/// (EE and MP alike). After the law re-activates (the plant lost and back, this site stalled)
+/// the robot may be far from k_p x̃_lo: a plant restarted in another pose, an operator who moved
+/// meanwhile. Closing that gap through the coupling at once is a saturated-torque jump (the
+/// chaos soak measured 1.35–1.75 of the Gen3's limits after a plant restart); re-indexing at the
+/// re-activation makes the coupling error zero, and the origin then walks back at this speed,
+/// so the robot converges to the task's correspondence as a slow, bounded drift the operators
+/// feel and the laws track. 5 cm/s: below the door task's own hand speeds (about 7 cm/s) and a
+/// fifth of ISO/TS 15066's usual 0.25 m/s for collaborative motion; a 0.5 m gap closes in 10 s.
+pub const REINDEX_RETURN_M_S: f64 = 0.05;
 
 /// What drives the two tasks: the operators through the teleop laws, or the trajectories.
 // One per controller and never moved inside a cycle: boxing the large variant buys nothing.
@@ -219,6 +248,9 @@ pub struct Seed000Robot {
     origin_set: bool,
     /// The teleop origin was indexed against the first fresh operator packet.
     indexed: bool,
+    /// The law re-activated after the first activation: the next fresh operator packet
+    /// re-indexes the origin (see [`REINDEX_RETURN_M_S`]).
+    reindex: bool,
     t0: f64,
     seq: u64,
     /// Last cycle's diagnostics.
@@ -303,6 +335,7 @@ impl Seed000Robot {
             was_fresh: false,
             origin_set: false,
             indexed: false,
+            reindex: false,
             t0: 0.0,
             seq: 0,
             diag: RobotDiag::default(),
@@ -356,6 +389,8 @@ impl Seed000Robot {
     /// Teleop: indexes the origin once against the first fresh operator packet, so that the
     /// robot's pose now corresponds to k_p x̃_lo now (a robot site restarted mid-task would
     /// otherwise take its current pose for the operator's origin and jump to close the gap).
+    /// The first indexing is the task's correspondence (`home`); after a re-activation the
+    /// origin is indexed again and walks back home at [`REINDEX_RETURN_M_S`].
     fn index_origin(
         &mut self,
         input: &RobotIn,
@@ -363,7 +398,16 @@ impl Seed000Robot {
         x_mp_abs: &Vector2<f64>,
         f_ee: &Vector3<f64>,
     ) {
-        if !input.operator_fresh || self.indexed {
+        if !matches!(self.drive, Drive::Teleop { .. }) {
+            return;
+        }
+        if self.indexed && !self.reindex {
+            let step = REINDEX_RETURN_M_S * input.dt_s.max(0.0);
+            self.ee.return_home(step);
+            self.mp.return_home(step);
+            return;
+        }
+        if !input.operator_fresh {
             return;
         }
         if let Drive::Teleop { ee, mp } = &self.drive {
@@ -375,8 +419,13 @@ impl Seed000Robot {
             self.drive.activate_teleop(&xe, &xm, f_ee);
             self.ee.hold = xe;
             self.mp.hold = xm;
+            if !self.indexed {
+                self.ee.home = self.ee.offset;
+                self.mp.home = self.mp.offset;
+            }
         }
         self.indexed = true;
+        self.reindex = false;
     }
 
     /// Eq. (37) on the arm: H = det(J_ma J_maᵀ), σ_min(J_ma) → k_d.
@@ -738,6 +787,8 @@ impl RobotController for Seed000Robot {
             self.mp.offset = Wmm::mp_position(&q);
             self.t0 = input.t_s;
             self.origin_set = true;
+        } else {
+            self.reindex = true;
         }
         let x_ee = self.wmm.ee_position(&q) - self.ee.offset;
         let x_mp = Wmm::mp_position(&q) - self.mp.offset;
