@@ -50,22 +50,22 @@ pub enum BodyKind {
     Pantograph,
 }
 
-const WMM_JOINTS: [&str; 14] = [
-    "mp_x",
-    "mp_y",
-    "mp_yaw",
-    "wheel_fl",
-    "wheel_fr",
-    "wheel_rl",
-    "wheel_rr",
-    "gen3_joint_1",
-    "gen3_joint_2",
-    "gen3_joint_3",
-    "gen3_joint_4",
-    "gen3_joint_5",
-    "gen3_joint_6",
-    "gen3_joint_7",
-];
+/// The base pose (`mp_x`, `mp_y`, `mp_yaw`), then the plant's inputs as its descriptor names
+/// them (one list, in the model crate).
+const WMM_JOINTS: [&str; 14] = wmm_joints();
+
+const fn wmm_joints() -> [&'static str; 14] {
+    let inputs = tandem_model::wmm::layout::V_JOINT_NAMES;
+    let mut a = [
+        "mp_x", "mp_y", "mp_yaw", "", "", "", "", "", "", "", "", "", "", "",
+    ];
+    let mut i = 0;
+    while i < inputs.len() {
+        a[3 + i] = inputs[i];
+        i += 1;
+    }
+    a
+}
 const PHANTOM_JOINTS: [&str; 3] = ["phantom_base", "phantom_shoulder", "phantom_elbow"];
 const PANTOGRAPH_JOINTS: [&str; 4] = [
     "pantograph_left",

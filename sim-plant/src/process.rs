@@ -189,19 +189,7 @@ pub fn safe_input(plant: &Plant, dt: f64) -> PlantInput {
 
 /// The WMM's inputs as its descriptor names them: the four mecanum wheels (front-left,
 /// front-right, rear-left, rear-right), then the Gen3's seven joints.
-pub const JOINT_NAMES: [&str; PLANT_DOF as usize] = [
-    "wheel_fl",
-    "wheel_fr",
-    "wheel_rl",
-    "wheel_rr",
-    "gen3_joint_1",
-    "gen3_joint_2",
-    "gen3_joint_3",
-    "gen3_joint_4",
-    "gen3_joint_5",
-    "gen3_joint_6",
-    "gen3_joint_7",
-];
+pub const JOINT_NAMES: [&str; PLANT_DOF as usize] = tandem_model::wmm::layout::V_JOINT_NAMES;
 
 /// Who a plant process is: its `[[plant]]` name, process name and index in the file (its source
 /// id instance).

@@ -104,6 +104,23 @@ pub const P_COULOMB: Range<usize> = P_COULOMB_START..P_COULOMB_START + N_V;
 /// Dimension of `θ_re` (columns of `Y_re`).
 pub const N_PARAMS: usize = P_COULOMB_START + N_V;
 
+/// The names of the WMM's `v_re` inputs ([`V_MP`] wheels front-left, front-right, rear-left,
+/// rear-right, then [`V_MA`] the Gen3's seven joints): what the plant's descriptor announces and
+/// the joints of the recordings' robot description.
+pub const V_JOINT_NAMES: [&str; N_V] = [
+    "wheel_fl",
+    "wheel_fr",
+    "wheel_rl",
+    "wheel_rr",
+    "gen3_joint_1",
+    "gen3_joint_2",
+    "gen3_joint_3",
+    "gen3_joint_4",
+    "gen3_joint_5",
+    "gen3_joint_6",
+    "gen3_joint_7",
+];
+
 #[cfg(test)]
 mod tests {
     use super::*;
