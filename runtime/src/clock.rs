@@ -24,25 +24,24 @@ pub struct WallClock;
 
 /// Reads `CLOCK_MONOTONIC` in ns.
 pub fn monotonic_ns() -> u64 {
+    read_clock_ns(libc::CLOCK_MONOTONIC)
+}
+
+/// Reads one of the kernel's clocks, ns.
+fn read_clock_ns(id: libc::clockid_t) -> u64 {
     let mut ts = libc::timespec {
         tv_sec: 0,
         tv_nsec: 0,
     };
-    // SAFETY: valid pointer to a timespec; CLOCK_MONOTONIC always exists on Linux.
-    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    // SAFETY: valid pointer to a timespec; the clocks read here always exist on Linux.
+    unsafe { libc::clock_gettime(id, &mut ts) };
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
 }
 
 /// CPU time the calling thread has used, ns (`CLOCK_THREAD_CPUTIME_ID`): what a worker thread
 /// (the recorder's writer) reports as its load, never a cycle's time base.
 pub fn thread_cpu_ns() -> u64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: valid pointer to a timespec; CLOCK_THREAD_CPUTIME_ID exists on Linux.
-    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+    read_clock_ns(libc::CLOCK_THREAD_CPUTIME_ID)
 }
 
 impl Clock for WallClock {
