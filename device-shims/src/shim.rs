@@ -81,7 +81,7 @@ impl CommandInput {
             Admit::Reject => self.counters.commands_rejected += 1,
             Admit::SafeRequested => {}
             Admit::Apply => {
-                m.record_input_age(now_ns.saturating_sub(c.header.stamp_ns));
+                m.record_command_applied(now_ns, c);
                 for i in 0..self.limits.dof as usize {
                     let lim = self.torque_max[i];
                     let t = c.torque[i].clamp(-lim, lim);

@@ -212,7 +212,12 @@ struct tandem_JointCommand {
    * (the WMM: 4 wheel velocities, 7 arm torques).
    */
   uint32_t mixed_split;
-  uint32_t _reserved;
+  /**
+   * How old the receiver's own state was when this command was computed from it: the
+   * command's stamp minus that state's stamp, ns (saturated at `u32::MAX`; 0: unknown). With
+   * it the receiver measures its loop's sensor-to-actuator latency: apply time − stamp + this.
+   */
+  uint32_t state_age_ns;
   /**
    * Joint torques, N·m.
    */

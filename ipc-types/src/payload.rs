@@ -118,7 +118,7 @@ pub mod command_mode {
 /// Joint command from a controller to a shim or the plant.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("tandem.JointCommand.v1")]
+#[type_name("tandem.JointCommand.v2")]
 pub struct JointCommand {
     pub header: Header,
     /// Number of valid entries (≤ [`MAX_JOINTS`]).
@@ -128,7 +128,10 @@ pub struct JointCommand {
     /// In `MIXED` mode: joints `0..mixed_split` are velocity-driven, the rest torque-driven
     /// (the WMM: 4 wheel velocities, 7 arm torques).
     pub mixed_split: u32,
-    pub _reserved: u32,
+    /// How old the receiver's own state was when this command was computed from it: the
+    /// command's stamp minus that state's stamp, ns (saturated at `u32::MAX`; 0: unknown). With
+    /// it the receiver measures its loop's sensor-to-actuator latency: apply time − stamp + this.
+    pub state_age_ns: u32,
     /// Joint torques, N·m.
     pub torque: [f64; MAX_JOINTS],
     /// Joint velocity set-points, rad/s.

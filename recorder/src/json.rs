@@ -117,6 +117,7 @@ pub fn encode(p: &Payload, out: &mut String) {
             o.int("count", u64::from(c.count));
             o.int("mode", u64::from(c.mode));
             o.int("mixed_split", u64::from(c.mixed_split));
+            o.int("state_age_ns", u64::from(c.state_age_ns));
             o.arr("torque", &c.torque[..n]);
             o.arr("velocity", &c.velocity[..n]);
         }
@@ -200,7 +201,7 @@ pub fn schema(kind: PayloadKind) -> Value {
             arrays(&mut p, &["q", "qd", "wrench", "base_pose"]);
         }
         PayloadKind::Command => {
-            p.extend(ints(&["count", "mode", "mixed_split"]));
+            p.extend(ints(&["count", "mode", "mixed_split", "state_age_ns"]));
             arrays(&mut p, &["torque", "velocity"]);
         }
         PayloadKind::Descriptor => {

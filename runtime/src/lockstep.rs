@@ -64,6 +64,28 @@ impl Phase {
     /// Every phase, in tick order.
     pub const ALL: [Phase; 3] = [Phase::Io, Phase::Control, Phase::Record];
 
+    /// The phase's offset within each period on the wall clock, ns: the stepped tick's order
+    /// laid on one CLOCK_MONOTONIC grid per host ([`crate::pacer::Pacer::on_grid`]).
+    ///
+    /// | phase | offset at 1 kHz | budget | what runs |
+    /// |---|---|---|---|
+    /// | `Io` | 0 | 0–120 µs | shims and plant apply the last commands and publish states; the relay forwards |
+    /// | `Control` | 120 µs (12 %) | 120–500 µs | controllers read those states, publish commands and packets |
+    /// | `Record` | 500 µs (50 %) | 500–1000 µs | the recorder drains everything of the period |
+    ///
+    /// So a command is applied at the next period's `Io`: a local loop's sensor-to-actuator
+    /// latency is one period, and the state a controller reads is about 120 µs old. A step
+    /// that overruns its slot is not stopped: the next phase reads the previous period's
+    /// sample (it is one period older, and the input's age says so), and a step late past its
+    /// own next deadline skips it (an overrun, counted).
+    pub fn wall_offset_ns(self, period_ns: u64) -> u64 {
+        match self {
+            Phase::Io => 0,
+            Phase::Control => period_ns * 12 / 100,
+            Phase::Record => period_ns / 2,
+        }
+    }
+
     fn service_tail(self) -> &'static str {
         match self {
             Phase::Io => "clock/io",

@@ -36,6 +36,7 @@ pub struct LoopMetrics {
     period_err: Histogram<u64>,
     compute: Histogram<u64>,
     input_age: Histogram<u64>,
+    loop_latency: Histogram<u64>,
     pub cycles: u64,
     pub samples_received: u64,
     pub samples_rejected: u64,
@@ -54,6 +55,7 @@ impl LoopMetrics {
             period_err: histogram(),
             compute: histogram(),
             input_age: histogram(),
+            loop_latency: histogram(),
             cycles: 0,
             samples_received: 0,
             samples_rejected: 0,
@@ -74,6 +76,22 @@ impl LoopMetrics {
     pub fn record_input_age(&mut self, ns: u64) {
         self.input_age.saturating_record(ns.max(1));
     }
+    /// Sensor-to-actuator latency of a local loop: from the stamp of the state a command was
+    /// computed from to the moment this process applies the command.
+    #[inline]
+    pub fn record_loop_latency(&mut self, ns: u64) {
+        self.loop_latency.saturating_record(ns.max(1));
+    }
+    /// A command applied at `now_ns`: its age, and the loop latency when it says how old the
+    /// state it came from was.
+    #[inline]
+    pub fn record_command_applied(&mut self, now_ns: u64, c: &tandem_ipc::JointCommand) {
+        let age = now_ns.saturating_sub(c.header.stamp_ns);
+        self.record_input_age(age);
+        if c.state_age_ns > 0 {
+            self.record_loop_latency(age + u64::from(c.state_age_ns));
+        }
+    }
     pub fn period_error(&self) -> Percentiles {
         pct(&self.period_err)
     }
@@ -82,6 +100,9 @@ impl LoopMetrics {
     }
     pub fn input_age(&self) -> Percentiles {
         pct(&self.input_age)
+    }
+    pub fn loop_latency(&self) -> Percentiles {
+        pct(&self.loop_latency)
     }
     /// Copies the figures into a status record (no allocation).
     pub fn fill_status(&self, s: &mut Status, overruns: u64) {

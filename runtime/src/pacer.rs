@@ -1,6 +1,9 @@
 //! Absolute-deadline pacing of a fixed-rate loop.
 //!
-//! Deadlines are `start + k·period`. If the loop wakes after one or more later deadlines have
+//! Deadlines are `start + k·period`; on the wall clock ([`Pacer::on_grid`]) `start` is a point
+//! of the host's common grid — a multiple of the period of `CLOCK_MONOTONIC` plus the process's
+//! phase offset — so every process of a host wakes in the stepped clock's order within each
+//! period (see [`crate::lockstep::Phase::wall_offset_ns`]). If the loop wakes after one or more later deadlines have
 //! already passed, those cycles are **skipped** (counted as overruns) and the next deadline is the
 //! first one still in the future: the loop never bursts to catch up. The measured period (time
 //! since the previous wake-up) is handed to the step so laws integrate with the real dt.
@@ -37,6 +40,24 @@ impl Pacer {
         Self {
             period_ns,
             next_deadline_ns: start_ns + period_ns,
+            last_wake_ns: None,
+            overruns: 0,
+        }
+    }
+    /// A pacer on the host's grid: its first deadline is the first instant after `start_ns`
+    /// that is `offset_ns` past a multiple of the period (CLOCK_MONOTONIC is one clock for
+    /// every process of the host, so their deadlines keep a fixed order). The skip-on-overrun
+    /// rule keeps every later deadline on the same grid point of its period.
+    pub fn on_grid(period_ns: u64, start_ns: u64, offset_ns: u64) -> Self {
+        let period_ns = period_ns.max(1);
+        let offset = offset_ns % period_ns;
+        let mut first = (start_ns / period_ns) * period_ns + offset;
+        while first <= start_ns {
+            first += period_ns;
+        }
+        Self {
+            period_ns,
+            next_deadline_ns: first,
             last_wake_ns: None,
             overruns: 0,
         }
@@ -111,5 +132,27 @@ mod tests {
         let t = p.after_wake(1_000_000, 1_900_000);
         assert_eq!(t.skipped, 0);
         assert_eq!(p.overruns, 0);
+    }
+
+    #[test]
+    fn grid_deadlines_sit_at_the_phase_offset_of_every_period() {
+        // started anywhere, the first deadline is the next grid point after the start
+        for (start, offset, first) in [
+            (0, 0, 1_000_000),
+            (1, 0, 1_000_000),
+            (999_999, 120_000, 1_120_000),
+            (1_119_999, 120_000, 1_120_000),
+            (1_120_000, 120_000, 2_120_000),
+            (5_400_000, 500_000, 5_500_000),
+        ] {
+            let p = Pacer::on_grid(1_000_000, start, offset);
+            assert_eq!(p.next_deadline_ns, first, "start {start} offset {offset}");
+        }
+        // an overrun skips to the same grid point of a later period
+        let mut p = Pacer::on_grid(1_000_000, 3_333_333, 120_000);
+        let t = p.after_wake(4_120_000, 6_500_000);
+        assert_eq!(t.skipped, 2);
+        assert_eq!(p.next_deadline_ns % 1_000_000, 120_000);
+        assert_eq!(p.next_deadline_ns, 7_120_000);
     }
 }

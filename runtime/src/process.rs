@@ -142,13 +142,15 @@ pub fn main_with<E: std::fmt::Display>(
 pub fn run_on_wall_clock<T: CycleTask>(
     process: &str,
     dep: &DeploymentConfig,
+    phase: Phase,
     duration_s: Option<f64>,
     signals: &Signals,
     task: &mut T,
 ) -> ProcessSummary {
     let mut clock = WallClock;
     let start = clock.now_ns();
-    let mut pacer = Pacer::new(dep.period_ns(), start);
+    let period = dep.period_ns();
+    let mut pacer = Pacer::on_grid(period, start, phase.wall_offset_ns(period));
     let mut metrics = LoopMetrics::new();
     let max_cycles = duration_s.map(|d| (d * dep.rate_hz).round() as u64);
     let outcome = run_loop(
@@ -183,7 +185,14 @@ pub fn run_on_clock<T: CycleTask>(
         ..
     } = setup;
     match dep.clock_mode()? {
-        ClockMode::Wall => Ok(run_on_wall_clock(name, dep, *duration_s, signals, task)),
+        ClockMode::Wall => Ok(run_on_wall_clock(
+            name,
+            dep,
+            *phase,
+            *duration_s,
+            signals,
+            task,
+        )),
         ClockMode::Stepped => {
             run_on_stepped_clock(name, dep, ports, *phase, *duration_s, signals, task)
         }

@@ -36,6 +36,10 @@ pub struct ProcessSummary<E = NoExtra> {
     pub period_error_ns: PercentilesDe,
     pub compute_ns: PercentilesDe,
     pub input_age_ns: PercentilesDe,
+    /// A device's or plant's sensor-to-actuator latency (state stamp to the command computed
+    /// from it applied; count 0 for a process that applies no commands).
+    #[serde(default)]
+    pub loop_latency_ns: PercentilesDe,
     pub duration_s: f64,
     #[serde(default)]
     pub extra: Extra<E>,
@@ -142,6 +146,7 @@ impl ProcessSummary {
             period_error_ns: metrics.period_error().into(),
             compute_ns: metrics.compute().into(),
             input_age_ns: metrics.input_age().into(),
+            loop_latency_ns: metrics.loop_latency().into(),
             duration_s,
             extra: Extra::default(),
         }
@@ -163,6 +168,7 @@ impl<E> ProcessSummary<E> {
             period_error_ns: self.period_error_ns,
             compute_ns: self.compute_ns,
             input_age_ns: self.input_age_ns,
+            loop_latency_ns: self.loop_latency_ns,
             duration_s: self.duration_s,
             extra: Extra {
                 lockstep: self.extra.lockstep.clone(),
@@ -185,6 +191,7 @@ impl<E> ProcessSummary<E> {
             period_error_ns: self.period_error_ns,
             compute_ns: self.compute_ns,
             input_age_ns: self.input_age_ns,
+            loop_latency_ns: self.loop_latency_ns,
             duration_s: self.duration_s,
             extra: Extra {
                 lockstep: self.extra.lockstep,

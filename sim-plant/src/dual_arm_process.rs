@@ -77,7 +77,7 @@ impl Gate {
             Admit::SafeRequested => return,
             Admit::Apply => {}
         }
-        m.record_input_age(now_ns.saturating_sub(c.header.stamp_ns));
+        m.record_command_applied(now_ns, c);
         let lim = self.torque_max;
         let mut clamped = false;
         for i in 0..6 {

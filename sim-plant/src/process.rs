@@ -96,7 +96,7 @@ impl CommandGate {
             Admit::SafeRequested => return,
             Admit::Apply => {}
         }
-        m.record_input_age(now_ns.saturating_sub(c.header.stamp_ns));
+        m.record_command_applied(now_ns, c);
         let mut clamped = false;
         let mut clamp = |x: f64, lim: f64| {
             let y = x.clamp(-lim, lim);

@@ -355,7 +355,7 @@ impl VeProcess {
             Admit::SafeRequested => return,
             Admit::Apply => {}
         }
-        m.record_input_age(now_ns.saturating_sub(c.header.stamp_ns));
+        m.record_command_applied(now_ns, c);
         let mut clamped = false;
         for i in 0..3 {
             for k in 0..3 {

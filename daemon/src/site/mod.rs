@@ -41,6 +41,10 @@ pub struct InputTrack<T: Copy> {
     pub liveness: Liveness,
     /// Largest age of the newest accepted sample when the input went stale, ns.
     pub detect_age_max_ns: u64,
+    /// The age of each new sample goes into the loop's `input_age` (what the summary calls the
+    /// state age a controller sees). Off for link packets: they are delayed on purpose (T1,
+    /// T2; the relay measures them), and their age would drown the states'.
+    pub records_age: bool,
     was_fresh: bool,
 }
 
@@ -60,8 +64,15 @@ impl<
             rejected: 0,
             liveness: Liveness::default(),
             detect_age_max_ns: 0,
+            records_age: true,
             was_fresh: false,
         }
+    }
+
+    /// The same, for an input whose age is not a state's (see [`Self::records_age`]).
+    pub fn without_age(mut self) -> Self {
+        self.records_age = false;
+        self
     }
 
     /// Judges one received sample: keeps it as the latest if valid, else counts it rejected.
@@ -106,7 +117,7 @@ impl<
         drain(sub, |s| got |= self.offer(s, now_ns));
         m.samples_received += self.received - received;
         m.samples_rejected += self.rejected - rejected;
-        if got {
+        if got && self.records_age {
             m.record_input_age(now_ns.saturating_sub(self.stamp_ns));
         }
         self.settle(now_ns, m)

@@ -245,7 +245,8 @@ impl Site {
                         TaskPacket::zeroed(),
                         Limits::physical(0).with_channel_dims(slot.channel_dims),
                         timeout,
-                    ),
+                    )
+                    .without_age(),
                 });
             }
         }
@@ -477,6 +478,13 @@ impl Site {
             cmd.count = dof as u32;
             cmd.mode = want.mode;
             cmd.mixed_split = want.mixed_split.min(dof as u32);
+            // how old the endpoint's state is that this command was computed from (0: none yet)
+            cmd.state_age_ns = if j.track.stamp_ns == 0 {
+                0
+            } else {
+                now.saturating_sub(j.track.stamp_ns)
+                    .clamp(1, u64::from(u32::MAX)) as u32
+            };
             let active = j.component.active() && law_active;
             let o = &mut self.outputs;
             for i in 0..MAX_JOINTS {

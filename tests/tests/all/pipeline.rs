@@ -64,6 +64,36 @@ fn default_deployment_runs_at_1khz_with_configured_delays_and_cleans_up() {
         assert!(s.extra.kind.law_activations >= 1, "{site}: {s:#?}");
         assert!(s.samples_received > 3000, "{site}: {s:#?}");
     }
+    check_phases(&r);
+}
+
+/// The host's phase grid (`runtime::lockstep::Phase::wall_offset_ns`): the shims and the plant
+/// publish at the start of each period, the controllers read at 12 % of it, and the commands
+/// are applied at the next period's start. So each local loop's sensor-to-actuator latency is
+/// one period and the state a controller reads is a fraction of one old. Judged on medians, as
+/// ratios to the period (with each process on its own random phase, as before the grid, the
+/// medians fall anywhere in 0–2 periods and 0–1 period).
+fn check_phases(r: &serde_json::Value) {
+    let period_ns = 1e6;
+    for name in ["tandem-plant", "tandem-shim-phantom", "tandem-shim-quanser"] {
+        let s = &process(r, name)["summary"];
+        let l = &s["loop_latency_ns"];
+        let (n, cycles) = (l["count"].as_f64().unwrap(), s["cycles"].as_f64().unwrap());
+        assert!(
+            n > 0.5 * cycles,
+            "{name}: {n} latencies in {cycles} cycles: {s:#}"
+        );
+        let p50 = l["p50_ns"].as_f64().unwrap() / period_ns;
+        assert!(
+            (p50 - 1.0).abs() <= 0.25,
+            "{name}: loop latency p50 {p50} periods: {l}"
+        );
+    }
+    for name in ["tandemd-local", "tandemd-remote"] {
+        let a = &process(r, name)["summary"]["input_age_ns"];
+        let p50 = a["p50_ns"].as_f64().unwrap() / period_ns;
+        assert!(p50 <= 0.25, "{name}: state age p50 {p50} periods: {a}");
+    }
 }
 
 #[test]
