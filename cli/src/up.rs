@@ -798,7 +798,7 @@ pub fn render(r: &UpReport) -> String {
     }
     let _ = writeln!(
         s,
-        "{:<22} {:>4} {:>9} {:>8} {:>10} {:>9} {:>7} {:>9} {:>10}",
+        "{:<22} {:>4} {:>9} {:>8} {:>10} {:>9} {:>7} {:>9} {:>10} {:>10} {:>10}",
         "process",
         "exit",
         "cycles",
@@ -807,15 +807,26 @@ pub fn render(r: &UpReport) -> String {
         "rejected",
         "allocs",
         "p99 ms",
-        "p99.9 ms"
+        "p99.9 ms",
+        "loop p99",
+        "age p99"
     );
     for p in &r.processes {
         let code = p.exit_code.map_or("-".to_string(), |c| c.to_string());
         match p.summary.as_ref().map(Summary::loop_figures) {
             Some(x) => {
+                // loop: a shim's or plant's sensor-to-actuator latency; age: the inputs' age at
+                // use (a site: its states'; a shim or plant: its commands'), ms
+                let ms = |q: &tandem_runtime::summary::PercentilesDe| {
+                    if q.count == 0 {
+                        "-".to_string()
+                    } else {
+                        format!("{:.3}", q.p99_ns as f64 * 1e-6)
+                    }
+                };
                 let _ = writeln!(
                     s,
-                    "{:<22} {:>4} {:>9} {:>8} {:>10} {:>9} {:>7} {:>9.3} {:>10.3}",
+                    "{:<22} {:>4} {:>9} {:>8} {:>10} {:>9} {:>7} {:>9.3} {:>10.3} {:>10} {:>10}",
                     p.name,
                     code,
                     x.cycles,
@@ -824,7 +835,9 @@ pub fn render(r: &UpReport) -> String {
                     x.samples_rejected,
                     x.cycle_allocations,
                     x.period_error_ns.p99_ns as f64 * 1e-6,
-                    x.period_error_ns.p999_ns as f64 * 1e-6
+                    x.period_error_ns.p999_ns as f64 * 1e-6,
+                    ms(&x.loop_latency_ns),
+                    ms(&x.input_age_ns)
                 );
             }
             None => {
