@@ -352,7 +352,8 @@ impl Seed000Robot {
         &self.bounds
     }
 
-    /// The activation poses (x_ee, x_mp) the task coordinates are relative to.
+    /// The origins (x_ee, x_mp) the task coordinates are relative to now (after a re-index on
+    /// its way back to the first indexing, see [`REINDEX_RETURN_M_S`]).
     pub fn origin(&self) -> (Vector3<f64>, Vector2<f64>) {
         (self.ee.offset, self.mp.offset)
     }
