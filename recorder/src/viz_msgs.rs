@@ -81,14 +81,7 @@ fn tf_schema() -> Value {
                     "title": "foxglove.FrameTransform",
                     "type": "object",
                     "properties": {
-                        "timestamp": {
-                            "type": "object",
-                            "properties": {
-                                "sec": {"type": "integer", "minimum": 0},
-                                "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999},
-                            },
-                            "required": ["sec", "nsec"],
-                        },
+                        "timestamp": time_schema("nsec"),
                         "parent_frame_id": {"type": "string"},
                         "child_frame_id": {"type": "string"},
                         "translation": xyz(&["x", "y", "z"]),
@@ -102,6 +95,18 @@ fn tf_schema() -> Value {
     })
 }
 
+/// A time as seconds and nanoseconds; `nanos` names the second field (foxglove `nsec`, ROS 2
+/// `nanosec`).
+fn time_schema(nanos: &str) -> Value {
+    let mut properties = serde_json::Map::new();
+    properties.insert("sec".into(), json!({"type": "integer", "minimum": 0}));
+    properties.insert(
+        nanos.into(),
+        json!({"type": "integer", "minimum": 0, "maximum": 999_999_999}),
+    );
+    json!({"type": "object", "properties": properties, "required": ["sec", nanos]})
+}
+
 fn joint_state_schema() -> Value {
     let numbers = json!({"type": "array", "items": {"type": ["number", "null"]}});
     json!({
@@ -112,14 +117,7 @@ fn joint_state_schema() -> Value {
             "header": {
                 "type": "object",
                 "properties": {
-                    "stamp": {
-                        "type": "object",
-                        "properties": {
-                            "sec": {"type": "integer", "minimum": 0},
-                            "nanosec": {"type": "integer", "minimum": 0, "maximum": 999_999_999},
-                        },
-                        "required": ["sec", "nanosec"],
-                    },
+                    "stamp": time_schema("nanosec"),
                     "frame_id": {"type": "string"},
                 },
                 "required": ["stamp", "frame_id"],
