@@ -4,6 +4,7 @@ pub mod chaos;
 pub mod check;
 pub mod control;
 pub mod export;
+pub mod hosted;
 pub mod lockstep;
 pub mod outcome;
 pub mod report;

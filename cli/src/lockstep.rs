@@ -31,6 +31,9 @@ pub struct LockstepReport {
     pub stopped_early: bool,
     /// Why the run failed (naming the process), if it did.
     pub error: Option<String>,
+    /// `--single-process`: each task's cycle cost and the tick's compute floor.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub host: Option<crate::hosted::HostFigures>,
 }
 
 /// One process `up` starts for a deployment: its name (the lockstep participant and the
@@ -189,6 +192,7 @@ impl Stepped {
             },
             stopped_early,
             error,
+            host: None,
         }
     }
 }

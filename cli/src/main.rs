@@ -51,6 +51,11 @@ enum Cmd {
         /// DIR on an e-stop, a watchdog trip, a process death or stall, or `tandem dump`.
         #[arg(long, value_name = "DIR")]
         flight: Option<PathBuf>,
+        /// Run every process of the deployment as a task of this one process, in one thread,
+        /// on the stepped clock (implied): the same digests as separate processes, many times
+        /// faster; for sweeps. The report adds each task's cycle cost and the compute floor.
+        #[arg(long)]
+        single_process: bool,
     },
     /// Ask a running deployment's flight recorder to write its ring to a file now.
     Dump {
@@ -267,8 +272,13 @@ fn run(cli: Cli) -> Result<bool, tandem_runtime::Error> {
             record_split,
             clock,
             flight,
+            single_process,
         } => {
             let stop = stop_flag()?;
+            let clock = match (clock, single_process) {
+                (None, true) => Some("stepped".to_owned()),
+                (c, _) => c,
+            };
             let opts = up::UpOptions {
                 config,
                 duration_s: duration,
@@ -279,6 +289,7 @@ fn run(cli: Cli) -> Result<bool, tandem_runtime::Error> {
                 clock,
                 flight,
                 injections: None,
+                single_process,
             };
             let report = up::up(&opts, &stop)?;
             if as_json {

@@ -465,6 +465,7 @@ pub fn soak(
         clock: None,
         flight: None,
         injections,
+        single_process: false,
     };
     let stop_up = Arc::clone(&stop);
     let t0 = Instant::now();

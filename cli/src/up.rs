@@ -48,6 +48,8 @@ pub struct UpOptions {
     pub flight: Option<PathBuf>,
     /// Faults to inject while the deployment runs (wall clock only).
     pub injections: Option<Injections>,
+    /// Run every process as a task of this one ([`crate::hosted`]; stepped clock only).
+    pub single_process: bool,
 }
 
 /// What an [`Injector`] asks the supervisor to do to one process.
@@ -422,7 +424,20 @@ pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
     };
     crate::check::validate_sections(&dep, &dir)?;
     not_running(&dep.name)?;
-    let bins = bin_dir(opts)?;
+    if opts.single_process
+        && dep
+            .clock_mode()
+            .is_ok_and(|m| m != tandem_runtime::config::ClockMode::Stepped)
+    {
+        return Err("--single-process runs the stepped clock only (--clock stepped, or \
+             clock = \"stepped\" in the file)"
+            .into());
+    }
+    let bins = if opts.single_process {
+        PathBuf::new()
+    } else {
+        bin_dir(opts)?
+    };
     let file = dir.join(format!(".tandem-{}-{}.toml", dep.name, std::process::id()));
     std::fs::write(&file, &text).map_err(|e| format!("cannot write {}: {e}", file.display()))?;
     let cfg = file.display().to_string();
@@ -444,15 +459,25 @@ pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
         flight: opts.flight.as_deref(),
     };
     let observer = crate::outcome::Observer::start(&dep, &dir);
-    let result = run_processes(
-        &dep,
-        &bins,
-        &cfg,
-        duration,
-        stop,
-        &rec,
-        opts.injections.as_ref(),
-    );
+    let result = if opts.single_process {
+        if let Some(out) = rec.out {
+            let _ = std::fs::remove_file(out);
+        }
+        let recorder = rec.runs().then(|| rec.args(&cfg));
+        crate::hosted::run(&dep, &cfg, duration, stop, recorder)
+            .map(|h| (h.processes, h.elapsed_s, Some(h.lockstep)))
+    } else {
+        run_processes(
+            &dep,
+            &bins,
+            &cfg,
+            duration,
+            stop,
+            &rec,
+            opts.injections.as_ref(),
+        )
+        .map(|(procs, elapsed, lockstep)| (reports(procs), elapsed, lockstep))
+    };
     let seed000 = observer.finish();
     let _ = std::fs::remove_file(&file);
     let cleanup = || {
@@ -460,24 +485,7 @@ pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
             let _ = std::fs::remove_dir_all(&dir);
         }
     };
-    let (mut procs, elapsed, lockstep) = result.inspect_err(|_| cleanup())?;
-    let summaries: Vec<ProcessReport> = procs
-        .iter_mut()
-        .map(|p| {
-            if let Some(r) = p.reader.take() {
-                let _ = r.join();
-            }
-            let summary = p.summary.lock().ok().and_then(|g| g.clone());
-            ProcessReport {
-                name: p.name.clone(),
-                exit_code: p.exit_code,
-                killed: p.killed,
-                exited_early: p.exited_early,
-                restarts: p.restarts,
-                summary,
-            }
-        })
-        .collect();
+    let (summaries, elapsed, lockstep) = result.inspect_err(|_| cleanup())?;
     let all: Vec<Option<&Summary>> = summaries.iter().map(|p| p.summary.as_ref()).collect();
     let outcome = crate::outcome::lines(&dep, &dir, &all, seed000.as_ref());
     cleanup();
@@ -515,6 +523,27 @@ pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
         seed000_errors: seed000,
         ok,
     })
+}
+
+/// Each process's report, once its output is read to the end.
+fn reports(mut procs: Vec<Proc>) -> Vec<ProcessReport> {
+    procs
+        .iter_mut()
+        .map(|p| {
+            if let Some(r) = p.reader.take() {
+                let _ = r.join();
+            }
+            let summary = p.summary.lock().ok().and_then(|g| g.clone());
+            ProcessReport {
+                name: p.name.clone(),
+                exit_code: p.exit_code,
+                killed: p.killed,
+                exited_early: p.exited_early,
+                restarts: p.restarts,
+                summary,
+            }
+        })
+        .collect()
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -723,6 +752,21 @@ impl RecorderPlan<'_> {
     fn runs(&self) -> bool {
         self.out.is_some() || self.flight.is_some()
     }
+
+    /// `tandem-record`'s arguments.
+    fn args(&self, cfg: &str) -> Vec<String> {
+        let mut args: Vec<String> = vec!["--config".into(), cfg.into()];
+        if let Some(out) = self.out {
+            args.extend(["--out".into(), out.display().to_string()]);
+        }
+        if let Some(s) = self.split_s {
+            args.extend(["--split-s".into(), s.to_string()]);
+        }
+        if let Some(dir) = self.flight {
+            args.extend(["--flight-dir".into(), dir.display().to_string()]);
+        }
+        args
+    }
 }
 
 fn start_recorder(
@@ -732,7 +776,6 @@ fn start_recorder(
     rec: &RecorderPlan,
     deployment: &str,
 ) -> Result<(), String> {
-    let mut args: Vec<String> = vec!["--config".into(), cfg.into()];
     // what the recorder writes once it has subscribed to every channel
     let ready = match (rec.out, rec.flight) {
         (Some(out), _) => {
@@ -742,16 +785,10 @@ fn start_recorder(
         (None, Some(dir)) => tandem_recorder::flight::armed_path(dir, deployment),
         (None, None) => return Ok(()),
     };
-    if let Some(out) = rec.out {
-        args.extend(["--out".into(), out.display().to_string()]);
-    }
-    if let Some(s) = rec.split_s {
-        args.extend(["--split-s".into(), s.to_string()]);
-    }
-    if let Some(dir) = rec.flight {
+    if rec.flight.is_some() {
         let _ = std::fs::remove_file(&ready);
-        args.extend(["--flight-dir".into(), dir.display().to_string()]);
     }
+    let args = rec.args(cfg);
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     procs.push(spawn(&bins.join("tandem-record"), "tandem-record", &args)?);
     let t = Instant::now();

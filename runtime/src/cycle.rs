@@ -83,75 +83,121 @@ pub fn run_loop<C: Clock, T: CycleTask>(
     max_cycles: Option<u64>,
     task: &mut T,
 ) -> LoopOutcome {
-    let every = task.housekeeping_every();
-    let mut allocs_at_warmup = None;
-    let mut signalled = false;
-    let mut stop_cycles = 0u64;
-    let mut index = 0u64;
-    loop {
-        if !signalled && signals.stop_requested() {
-            signalled = true;
-        }
-        if signalled && stop_cycles >= SAFE_STOP_CYCLES {
+    let mut run = LoopRun::new(task.housekeeping_every(), max_cycles);
+    while run.goes_on(signals) {
+        let tick = pacer.wait(clock);
+        if clock.ended() {
+            run.signalled = signals.stop_requested();
             break;
         }
-        if max_cycles.is_some_and(|m| index >= m) {
+        if !run.cycle(tick, clock, metrics, pacer.overruns, task) {
             break;
         }
+    }
+    run.outcome(pacer.overruns)
+}
+
+/// The state of one loop between its cycles: [`run_loop`] drives it from a clock; a host that
+/// runs several processes' tasks in one thread ([`crate::host`]) drives one per task, cycle by
+/// cycle, so both run a cycle the same way.
+#[derive(Debug, Clone)]
+pub struct LoopRun {
+    every: u64,
+    max_cycles: Option<u64>,
+    signalled: bool,
+    stop_cycles: u64,
+    index: u64,
+    cycle_allocations: u64,
+    transport_allocations: u64,
+}
+
+impl LoopRun {
+    /// A loop before its first cycle: housekeeping every `every` cycles, at most `max_cycles`.
+    pub fn new(every: u64, max_cycles: Option<u64>) -> Self {
+        Self {
+            every,
+            max_cycles,
+            signalled: false,
+            stop_cycles: 0,
+            index: 0,
+            cycle_allocations: 0,
+            transport_allocations: 0,
+        }
+    }
+
+    /// At a cycle boundary, before the wait: notes a stop signal; false once the loop is over
+    /// (its safe-stop cycles run, or `max_cycles` reached).
+    pub fn goes_on(&mut self, signals: &Signals) -> bool {
+        if !self.signalled && signals.stop_requested() {
+            self.signalled = true;
+        }
+        !(self.signalled && self.stop_cycles >= SAFE_STOP_CYCLES
+            || self.max_cycles.is_some_and(|m| self.index >= m))
+    }
+
+    /// Runs one cycle woken by `tick`: the step (allocation-checked), then housekeeping when due.
+    /// False when the task asked to stop. Allocations after [`WARMUP_CYCLES`] are counted as
+    /// this loop's, step and housekeeping together.
+    pub fn cycle<C: Clock, T: CycleTask>(
+        &mut self,
+        tick: Tick,
+        clock: &C,
+        metrics: &mut LoopMetrics,
+        overruns: u64,
+        task: &mut T,
+    ) -> bool {
         let Tick {
             now_ns,
             deadline_ns,
             dt_s,
             skipped,
-        } = pacer.wait(clock);
-        if clock.ended() {
-            signalled = signals.stop_requested();
-            break;
-        }
+        } = tick;
         metrics.record_period_error(now_ns.saturating_sub(deadline_ns));
         let cycle = Cycle {
-            index,
+            index: self.index,
             now_ns,
             dt_s,
             skipped,
-            stopping: signalled,
+            stopping: self.signalled,
         };
-        stop_cycles += u64::from(signalled);
-        if index == WARMUP_CYCLES {
-            allocs_at_warmup = Some((
-                alloc::in_cycle_allocations(),
-                alloc::transport_allocations(),
-            ));
-        }
+        self.stop_cycles += u64::from(self.signalled);
+        let counted = self.index >= WARMUP_CYCLES;
+        let (a0, t0) = (
+            alloc::in_cycle_allocations(),
+            alloc::transport_allocations(),
+        );
         alloc::set_in_cycle(true);
         let ctl = task.step(&cycle, metrics);
         alloc::set_in_cycle(false);
         metrics.record_compute(clock.now_ns().saturating_sub(now_ns));
         metrics.cycles += 1;
-        index += 1;
-        if ctl == LoopControl::Stop {
-            break;
+        self.index += 1;
+        let goes_on = ctl == LoopControl::Continue
+            && !(self.every > 0
+                && self.index.is_multiple_of(self.every)
+                && task.housekeeping(&cycle, metrics, overruns) == LoopControl::Stop);
+        if counted {
+            self.cycle_allocations += alloc::in_cycle_allocations() - a0;
+            self.transport_allocations += alloc::transport_allocations() - t0;
         }
-        if every > 0
-            && index.is_multiple_of(every)
-            && task.housekeeping(&cycle, metrics, pacer.overruns) == LoopControl::Stop
-        {
-            break;
-        }
+        goes_on
     }
-    let (cycle_allocations, transport_allocations) = allocs_at_warmup.map_or((0, 0), |(a, t)| {
-        (
-            alloc::in_cycle_allocations() - a,
-            alloc::transport_allocations() - t,
-        )
-    });
-    LoopOutcome {
-        cycles: index,
-        overruns: pacer.overruns,
-        cycle_allocations,
-        transport_allocations,
-        signalled,
-        stop_cycles,
+
+    /// Cycles run so far.
+    pub fn cycles(&self) -> u64 {
+        self.index
+    }
+
+    /// The run's outcome, `overruns` from its pacer.
+    pub fn outcome(&self, overruns: u64) -> LoopOutcome {
+        LoopOutcome {
+            cycles: self.index,
+            overruns,
+            cycle_allocations: self.cycle_allocations,
+            transport_allocations: self.transport_allocations,
+            signalled: self.signalled,
+            stop_cycles: self.stop_cycles,
+        }
     }
 }
 

@@ -90,6 +90,39 @@ pub fn value() -> (u64, u64) {
     )
 }
 
+/// One loop's running digest and sample count, kept apart while another loop's is live: a
+/// host that runs several processes' loops in one thread ([`crate::host`]) gives each its own
+/// and [`swap`]s it in around that loop's cycle, so every task's digest is what its own process
+/// would compute.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Slot {
+    pub digest: u64,
+    pub samples: u64,
+}
+
+impl Default for Slot {
+    fn default() -> Self {
+        Self {
+            digest: FNV_OFFSET,
+            samples: 0,
+        }
+    }
+}
+
+/// Exchanges the live digest with `slot` (call once before a loop's cycle and once after).
+pub fn swap(slot: &mut Slot) {
+    let live = Slot {
+        digest: DIGEST.swap(slot.digest, Ordering::Relaxed),
+        samples: SAMPLES.swap(slot.samples, Ordering::Relaxed),
+    };
+    *slot = live;
+}
+
+/// Turns recording on without resetting the live digest (a host, once every task is open).
+pub fn resume() {
+    ON.store(true, Ordering::Relaxed);
+}
+
 /// The digest as it appears in summaries: `0x` and 16 hex digits.
 pub fn hex(d: u64) -> String {
     format!("{d:#018x}")
@@ -118,5 +151,24 @@ mod tests {
         c.write_value(&0u64);
         assert_ne!(a, c, "a zero word still counts");
         assert_eq!(hex(0xab), "0x00000000000000ab");
+    }
+
+    #[test]
+    fn swapped_slots_keep_their_own_digests() {
+        let (mut a, mut b) = (Slot::default(), Slot::default());
+        start();
+        swap(&mut a);
+        record(&1u64);
+        swap(&mut a);
+        swap(&mut b);
+        record(&2u64);
+        swap(&mut b);
+        stop();
+        let mut one = Fnv1a::default();
+        one.write_value(&1u64);
+        let mut two = Fnv1a::default();
+        two.write_value(&2u64);
+        assert_eq!((a.digest, a.samples), (one.0, 1));
+        assert_eq!((b.digest, b.samples), (two.0, 1));
     }
 }

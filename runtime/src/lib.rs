@@ -15,6 +15,7 @@ pub mod config;
 pub mod cycle;
 pub mod digest;
 pub mod error;
+pub mod host;
 pub mod lockstep;
 pub mod logging;
 pub mod metrics;

@@ -15,13 +15,13 @@ pub struct Percentiles {
     pub count: u64,
 }
 
-fn histogram() -> Histogram<u64> {
+pub(crate) fn histogram() -> Histogram<u64> {
     // 1 ns .. 100 s at 3 significant digits; fixed bounds, no auto-resize. These constant
     // arguments are valid, so construction cannot fail; abort rather than unwind if it ever did.
     Histogram::new_with_bounds(1, 100_000_000_000, 3).unwrap_or_else(|_| std::process::abort())
 }
 
-fn pct(h: &Histogram<u64>) -> Percentiles {
+pub(crate) fn pct(h: &Histogram<u64>) -> Percentiles {
     Percentiles {
         p50_ns: h.value_at_quantile(0.5),
         p99_ns: h.value_at_quantile(0.99),

@@ -207,13 +207,39 @@ impl<E: Serialize> ProcessSummary<E> {
     pub fn line(&self) -> Result<String, serde_json::Error> {
         Ok(format!("{SUMMARY_PREFIX}{}", serde_json::to_string(self)?))
     }
-    /// Prints the summary line on stdout.
+    /// Prints the summary line on stdout (or hands it to [`capture`] when one runs on this
+    /// thread).
     pub fn print(&self) {
         match self.line() {
-            Ok(s) => println!("{s}"),
+            Ok(s) => {
+                let taken = CAPTURED.with(|c| match c.borrow_mut().as_mut() {
+                    Some(lines) => {
+                        lines.push(s.clone());
+                        true
+                    }
+                    None => false,
+                });
+                if !taken {
+                    println!("{s}");
+                }
+            }
             Err(e) => eprintln!("cannot serialise summary: {e}"),
         }
     }
+}
+
+thread_local! {
+    static CAPTURED: std::cell::RefCell<Option<Vec<String>>> = const { std::cell::RefCell::new(None) };
+}
+
+/// Runs `f` with the summary lines it prints on this thread ([`ProcessSummary::print`]) taken
+/// instead of printed: how a host that runs several processes in one ([`crate::host`]) gets
+/// each one's summary, exactly as its own process would print it.
+pub fn capture<R>(f: impl FnOnce() -> R) -> (R, Vec<String>) {
+    let outer = CAPTURED.with(|c| c.borrow_mut().replace(Vec::new()));
+    let r = f();
+    let lines = CAPTURED.with(|c| std::mem::replace(&mut *c.borrow_mut(), outer));
+    (r, lines.unwrap_or_default())
 }
 
 impl<E: DeserializeOwned + Default> ProcessSummary<E> {

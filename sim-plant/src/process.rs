@@ -432,6 +432,19 @@ pub fn run(args: Args) -> Result<(), Error> {
     }
 }
 
+/// `tandem-plant` as a task of the single-process host ([`tandem_runtime::host`]): the same
+/// choice of process by the plant's model as [`run`].
+pub fn hosted(args: Args) -> Result<Box<dyn tandem_runtime::host::Hosted>, Error> {
+    use tandem_runtime::host::open;
+    let dep = DeploymentConfig::load(&args.config)?;
+    let (_, plant) = dep.plant_for_process(args.plant.as_deref())?;
+    match plant.model.as_str() {
+        "dual-arm" => open(crate::dual_arm_process::DualArmMain::load(args)?),
+        crate::ve::MODEL => open(crate::ve::VeMain::load(args)?),
+        _ => open(PlantMain::load(args)?),
+    }
+}
+
 /// `tandem-plant`'s hooks of the process skeleton ([`tandem_runtime::process`]): one
 /// `[[plant]]` of the deployment, simulated in the I/O phase.
 pub struct PlantMain {
