@@ -55,7 +55,11 @@ pub struct HostedRun {
 
 /// The command line of each process in start order: the recorder's (`recorder`, when
 /// recording), then those of [`plan`], each as its binary would get it from `up`.
-fn argv(dep: &DeploymentConfig, cfg: &str, recorder: Option<Vec<String>>) -> Vec<(String, String, Vec<String>)> {
+fn argv(
+    dep: &DeploymentConfig,
+    cfg: &str,
+    recorder: Option<Vec<String>>,
+) -> Vec<(String, String, Vec<String>)> {
     let mut v = Vec::new();
     if let Some(args) = recorder {
         let mut a = vec!["tandem-record".to_owned()];
@@ -86,13 +90,15 @@ fn open(bin: &str, argv: &[String]) -> Result<Box<dyn Hosted>, Error> {
 }
 
 /// Runs `dep` (its file at `cfg`) hosted for `duration_s` of simulated time (`None`: until
-/// `stop`); `recorder`: the recorder's arguments after its binary name, when recording.
+/// `stop`); `recorder`: the recorder's arguments after its binary name, when recording;
+/// `between` runs every [`host::BETWEEN_EVERY`] ticks (the outcome observer's drain).
 pub fn run(
     dep: &DeploymentConfig,
     cfg: &str,
     duration_s: Option<f64>,
     stop: &AtomicBool,
     recorder: Option<Vec<String>>,
+    between: &mut dyn FnMut(),
 ) -> Result<HostedRun, String> {
     let mut tasks: Vec<Box<dyn Hosted>> = Vec::new();
     let mut bins = Vec::new();
@@ -102,7 +108,7 @@ pub fn run(
         bins.push(bin);
     }
     let ticks = duration_s.map(|d| (d * dep.rate_hz).round() as u64);
-    let ran = host::run(&mut tasks, ticks, &|| stop.load(Ordering::Relaxed));
+    let ran = host::run(&mut tasks, ticks, &|| stop.load(Ordering::Relaxed), between);
     let figures = figures(&tasks, &ran);
     let mut processes = Vec::new();
     for (t, bin) in tasks.into_iter().zip(bins) {
@@ -117,7 +123,10 @@ pub fn run(
             killed: false,
             exited_early: false,
             restarts: 0,
-            summary: lines.iter().rev().find_map(|l| Summary::parse_line(&bin, l)),
+            summary: lines
+                .iter()
+                .rev()
+                .find_map(|l| Summary::parse_line(&bin, l)),
         });
     }
     let simulated_s = ran.ticks as f64 * dep.period_ns() as f64 * 1e-9;

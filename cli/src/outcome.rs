@@ -125,52 +125,133 @@ impl Seed000Errors {
 }
 
 /// The live part of the outcome: a thread of `tandem up` that subscribes what the schemes'
-/// outcomes measure, until [`Observer::finish`].
+/// outcomes measure, until [`Observer::finish`]; or, for a run hosted in `up`'s own thread
+/// ([`crate::hosted`]), the same subscriptions drained by that thread between ticks
+/// ([`Observer::poll`]), so a run faster than the thread's 2-ms polls misses nothing.
 pub struct Observer {
     done: Arc<AtomicBool>,
     handle: Option<JoinHandle<Option<Seed000Errors>>>,
+    inline: Option<Box<Watch>>,
+}
+
+/// The subscriptions and the errors folded so far.
+struct Watch {
+    ports: Ports,
+    op: Sub<TaskPacket>,
+    robot: Sub<TaskPacket>,
+    k: [Vec<f64>; 3],
+    e: Seed000Errors,
+    ops: VecDeque<TaskPacket>,
+    rob: VecDeque<TaskPacket>,
+    op_seq: Option<u64>,
+    robot_seq: Option<u64>,
+}
+
+impl Watch {
+    /// Opens the subscriptions of `dep`'s operator and robot links (`None`: nothing to observe).
+    fn open(dep: &DeploymentConfig, dir: &Path) -> Option<Self> {
+        let (topics, operator, _) = Topics::of(dep)?;
+        let operator = operator?;
+        let s = scales_of(dep, dir, Some(operator), &mut Vec::new());
+        let ports = Ports::open(&dep.name, &format!("tandem-up-{}", std::process::id())).ok()?;
+        let sub = |link: &str| -> Option<Sub<TaskPacket>> {
+            let n = ports.names.link(link, LinkEnd::Tx).ok()?;
+            ports.recorder_subscriber(&n, ChannelKind::Stream).ok()
+        };
+        let (op, robot) = (sub(&topics.links[0])?, sub(&topics.links[1])?);
+        Some(Self {
+            ports,
+            op,
+            robot,
+            k: [s.k_p1, s.k_f1, s.k_p2],
+            e: Seed000Errors::default(),
+            ops: VecDeque::with_capacity(HELD),
+            rob: VecDeque::with_capacity(HELD),
+            op_seq: None,
+            robot_seq: None,
+        })
+    }
+
+    /// Takes what arrived and folds every matched pair in.
+    fn poll(&mut self) {
+        let e = &mut self.e;
+        e.operator_packets += drain(&self.op, |p| {
+            take(&mut self.ops, &mut self.op_seq, &mut e.missed, p)
+        });
+        e.robot_packets += drain(&self.robot, |p| {
+            take(&mut self.rob, &mut self.robot_seq, &mut e.missed, p)
+        });
+        e.fold(&mut self.ops, &mut self.rob, &self.k);
+    }
+
+    fn finish(self) -> Seed000Errors {
+        let Self {
+            ports,
+            op,
+            robot,
+            e,
+            ..
+        } = self;
+        drop((op, robot, ports));
+        e
+    }
 }
 
 impl Observer {
-    /// Starts observing `dep` (nothing to observe: no thread). Call before the processes
-    /// start, so the first packets are seen.
+    /// Starts observing `dep` on a thread of its own (nothing to observe: no thread). Call
+    /// before the processes start, so the first packets are seen.
     pub fn start(dep: &DeploymentConfig, dir: &Path) -> Self {
         let done = Arc::new(AtomicBool::new(false));
-        let handle = Topics::of(dep).and_then(|(topics, operator, _)| {
-            let operator = operator?;
-            let s = scales_of(dep, dir, Some(operator), &mut Vec::new());
-            let k = [s.k_p1, s.k_f1, s.k_p2];
-            let (name, links) = (dep.name.clone(), topics.links.clone());
-            let stop = Arc::clone(&done);
-            // iceoryx2 ports stay on the thread that opened them: opened there, and the start
-            // waits until they are (so the first packets are seen)
-            let (ready_tx, ready_rx) = std::sync::mpsc::channel();
-            let h = std::thread::Builder::new()
-                .name("outcome".into())
-                .spawn(move || {
-                    let opened = (|| {
-                        let ports =
-                            Ports::open(&name, &format!("tandem-up-{}", std::process::id()))
-                                .ok()?;
-                        let sub = |link: &str| -> Option<Sub<TaskPacket>> {
-                            let n = ports.names.link(link, LinkEnd::Tx).ok()?;
-                            ports.recorder_subscriber(&n, ChannelKind::Stream).ok()
-                        };
-                        let (op, robot) = (sub(&links[0])?, sub(&links[1])?);
-                        Some((ports, op, robot))
-                    })();
-                    let _ = ready_tx.send(opened.is_some());
-                    let (ports, op, robot) = opened?;
-                    Some(observe(ports, op, robot, k, &stop))
-                })
-                .ok()?;
-            ready_rx.recv().ok().filter(|ok| *ok).map(|_| h)
-        });
-        Self { done, handle }
+        let (dep, dir) = (dep.clone(), dir.to_path_buf());
+        let stop = Arc::clone(&done);
+        // iceoryx2 ports stay on the thread that opened them: opened there, and the start
+        // waits until they are (so the first packets are seen)
+        let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+        let handle = std::thread::Builder::new()
+            .name("outcome".into())
+            .spawn(move || {
+                let watch = Watch::open(&dep, &dir);
+                let _ = ready_tx.send(watch.is_some());
+                let mut w = watch?;
+                while !stop.load(Ordering::Relaxed) {
+                    w.poll();
+                    std::thread::sleep(Duration::from_millis(2));
+                }
+                w.poll();
+                Some(w.finish())
+            })
+            .ok()
+            .and_then(|h| ready_rx.recv().ok().filter(|ok| *ok).map(|_| h));
+        Self {
+            done,
+            handle,
+            inline: None,
+        }
     }
 
-    /// Stops the thread (its iceoryx2 node is gone when this returns).
+    /// Observes `dep` on the calling thread, which calls [`Observer::poll`] often enough
+    /// (within 128 packets).
+    pub fn inline(dep: &DeploymentConfig, dir: &Path) -> Self {
+        Self {
+            done: Arc::new(AtomicBool::new(false)),
+            handle: None,
+            inline: Watch::open(dep, dir).map(Box::new),
+        }
+    }
+
+    /// An inline observer's drain (a threaded one's is its thread's).
+    pub fn poll(&mut self) {
+        if let Some(w) = self.inline.as_mut() {
+            w.poll();
+        }
+    }
+
+    /// Stops observing (its iceoryx2 node is gone when this returns).
     pub fn finish(mut self) -> Option<Seed000Errors> {
+        if let Some(mut w) = self.inline.take() {
+            w.poll();
+            return Some(w.finish());
+        }
         self.done.store(true, Ordering::Relaxed);
         self.handle.take()?.join().ok().flatten()
     }
@@ -183,26 +264,6 @@ impl Drop for Observer {
             let _ = h.join();
         }
     }
-}
-
-fn observe(
-    ports: Ports,
-    op: Sub<TaskPacket>,
-    robot: Sub<TaskPacket>,
-    k: [Vec<f64>; 3],
-    done: &AtomicBool,
-) -> Seed000Errors {
-    let mut e = Seed000Errors::default();
-    let (mut ops, mut rob) = (VecDeque::with_capacity(HELD), VecDeque::with_capacity(HELD));
-    let (mut op_seq, mut robot_seq) = (None::<u64>, None::<u64>);
-    while !done.load(Ordering::Relaxed) {
-        e.operator_packets += drain(&op, |p| take(&mut ops, &mut op_seq, &mut e.missed, p));
-        e.robot_packets += drain(&robot, |p| take(&mut rob, &mut robot_seq, &mut e.missed, p));
-        e.fold(&mut ops, &mut rob, &k);
-        std::thread::sleep(Duration::from_millis(2));
-    }
-    drop((op, robot, ports));
-    e
 }
 
 /// Queues a valid packet (the oldest goes when full), counting sequence gaps in `missed`.

@@ -429,9 +429,11 @@ pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
             .clock_mode()
             .is_ok_and(|m| m != tandem_runtime::config::ClockMode::Stepped)
     {
-        return Err("--single-process runs the stepped clock only (--clock stepped, or \
+        return Err(
+            "--single-process runs the stepped clock only (--clock stepped, or \
              clock = \"stepped\" in the file)"
-            .into());
+                .into(),
+        );
     }
     let bins = if opts.single_process {
         PathBuf::new()
@@ -458,16 +460,21 @@ pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
         split_s: split,
         flight: opts.flight.as_deref(),
     };
-    let observer = crate::outcome::Observer::start(&dep, &dir);
-    let result = if opts.single_process {
+    let result;
+    let observer = if opts.single_process {
         if let Some(out) = rec.out {
             let _ = std::fs::remove_file(out);
         }
+        let mut observer = crate::outcome::Observer::inline(&dep, &dir);
         let recorder = rec.runs().then(|| rec.args(&cfg));
-        crate::hosted::run(&dep, &cfg, duration, stop, recorder)
-            .map(|h| (h.processes, h.elapsed_s, Some(h.lockstep)))
+        result = crate::hosted::run(&dep, &cfg, duration, stop, recorder, &mut || {
+            observer.poll()
+        })
+        .map(|h| (h.processes, h.elapsed_s, Some(h.lockstep)));
+        observer
     } else {
-        run_processes(
+        let observer = crate::outcome::Observer::start(&dep, &dir);
+        result = run_processes(
             &dep,
             &bins,
             &cfg,
@@ -476,7 +483,8 @@ pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
             &rec,
             opts.injections.as_ref(),
         )
-        .map(|(procs, elapsed, lockstep)| (reports(procs), elapsed, lockstep))
+        .map(|(procs, elapsed, lockstep)| (reports(procs), elapsed, lockstep));
+        observer
     };
     let seed000 = observer.finish();
     let _ = std::fs::remove_file(&file);

@@ -172,14 +172,22 @@ pub struct HostRun {
     pub left: Option<(String, u64)>,
 }
 
-/// How often `stop` is asked, in ticks.
-pub const STOP_CHECK_EVERY: u64 = 100;
+/// How often, in ticks, the host asks `stop` and runs `between`: well inside the 128 samples a
+/// recorder's subscriber buffers ([`crate::ports::RECORDER_BUFFER`]), so an observer drained
+/// there misses nothing.
+pub const BETWEEN_EVERY: u64 = 32;
 
 /// Runs `ticks` ticks (`None`: until `stop`) of every task: each tick runs the [`Phase::Io`]
 /// tasks, then the [`Phase::Control`] ones, then [`Phase::Record`], each group in the order
 /// given. Recording of the digests starts with the first tick. A task whose loop ends on its own
-/// ends the run (as it fails a multi-process one).
-pub fn run(tasks: &mut [Box<dyn Hosted>], ticks: Option<u64>, stop: &dyn Fn() -> bool) -> HostRun {
+/// ends the run (as it fails a multi-process one). Every [`BETWEEN_EVERY`] ticks, and after the
+/// last, it runs `between` (outside every task's cycle) and asks `stop`.
+pub fn run(
+    tasks: &mut [Box<dyn Hosted>],
+    ticks: Option<u64>,
+    stop: &dyn Fn() -> bool,
+    between: &mut dyn FnMut(),
+) -> HostRun {
     let mut order: Vec<usize> = (0..tasks.len()).collect();
     order.sort_by_key(|&i| tasks[i].phase());
     digest::resume();
@@ -188,9 +196,12 @@ pub fn run(tasks: &mut [Box<dyn Hosted>], ticks: Option<u64>, stop: &dyn Fn() ->
     let mut stopped_early = false;
     let mut left = None;
     'run: while ticks.is_none_or(|n| done < n) {
-        if done.is_multiple_of(STOP_CHECK_EVERY) && stop() {
-            stopped_early = true;
-            break;
+        if done.is_multiple_of(BETWEEN_EVERY) {
+            between();
+            if stop() {
+                stopped_early = true;
+                break;
+            }
         }
         for &i in &order {
             if !tasks[i].tick() {
@@ -201,6 +212,7 @@ pub fn run(tasks: &mut [Box<dyn Hosted>], ticks: Option<u64>, stop: &dyn Fn() ->
         done += 1;
     }
     digest::stop();
+    between();
     HostRun {
         ticks: done,
         wall_s: monotonic_ns().saturating_sub(t0) as f64 * 1e-9,
@@ -235,7 +247,13 @@ mod tests {
 
     #[test]
     fn the_floor_counts_parallel_tasks_of_a_phase_once() {
-        let ph = [Phase::Io, Phase::Io, Phase::Io, Phase::Control, Phase::Control];
+        let ph = [
+            Phase::Io,
+            Phase::Io,
+            Phase::Io,
+            Phase::Control,
+            Phase::Control,
+        ];
         // io: max(10, 16/2) = 10; control: max(5, 9/2) = 5
         assert_eq!(floor_ns(&[10.0, 3.0, 3.0, 5.0, 4.0], &ph, 2), 15.0);
         // io: max(6, 18/2) = 9

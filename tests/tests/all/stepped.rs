@@ -1,8 +1,9 @@
 //! The default deployment on the stepped clock, started by `tandem up --clock stepped` as real
 //! processes over real iceoryx2 shared memory: every process advances in lockstep by simulated
-//! time, and two runs give identical numbers (the digest of everything each process published,
-//! the plant's final ground truth, every counter). Asserts counts and equalities only — never
-//! wall-clock thresholds.
+//! time, and the run gives the same numbers as the same deployment hosted in one process
+//! (`tandem up --single-process`): the digest of everything each process published, the
+//! plant's final ground truth, every counter. So do the seed-001 and seed-003 deployments and a
+//! recording. Asserts counts, equalities and one speed ratio, never wall-clock thresholds.
 
 use std::process::{Command, Stdio};
 use tandem_tests::{bin_dir, json, process, summary, tandem, typed, unique_name};
@@ -19,19 +20,15 @@ const PROCESSES: [&str; 6] = [
 /// Simulated seconds of each run: the default deployment's whole door task.
 const SIM_S: u64 = 90;
 
-fn stepped_run(tag: &str) -> serde_json::Value {
+/// `tandem up` of the default deployment for [`SIM_S`], stepped; `how` is `--clock stepped`
+/// (the processes) or `--single-process` (one host process).
+fn stepped_run(tag: &str, how: &[&str]) -> serde_json::Value {
     let name = unique_name(tag);
     let d = SIM_S.to_string();
-    let out = tandem(&[
-        "up",
-        "--clock",
-        "stepped",
-        "--duration",
-        &d,
-        "--json",
-        "--name",
-        &name,
-    ]);
+    let mut args = vec!["up"];
+    args.extend(how);
+    args.extend(["--duration", &d, "--json", "--name", &name]);
+    let out = tandem(&args);
     let r = json(&out);
     assert!(out.status.success(), "tandem up failed: {r:#}");
     r
@@ -70,10 +67,10 @@ fn recorded(r: &serde_json::Value) -> Vec<(String, serde_json::Value)> {
 #[test]
 fn stepped_default_deployment_is_lockstep_and_reproducible() {
     let _heavy = crate::heavy();
-    // two deployments side by side: different names, same scenario
-    let a = std::thread::spawn(|| stepped_run("stepped-a"));
-    let b = std::thread::spawn(|| stepped_run("stepped-b"));
-    let (a, b) = (a.join().unwrap(), b.join().unwrap());
+    // the same scenario under two names: as processes (the reference), then hosted in one
+    // process (`--single-process`), which must give the same numbers
+    let a = stepped_run("stepped-a", &["--clock", "stepped"]);
+    let b = stepped_run("stepped-b", &["--single-process"]);
     let ticks = SIM_S * 1000;
     for r in [&a, &b] {
         assert_eq!(r["ok"], true, "deployment not ok: {r:#}");
@@ -124,8 +121,37 @@ fn stepped_default_deployment_is_lockstep_and_reproducible() {
     }
     // the two runs recorded the same numbers, digest by digest
     for ((key, va), (_, vb)) in recorded(&a).into_iter().zip(recorded(&b)) {
-        assert_eq!(va, vb, "{key} differs between two stepped runs");
+        assert_eq!(va, vb, "{key} differs between the processes and the host");
     }
+    assert_eq!(a["outcome"], b["outcome"]);
+    assert_eq!(a["seed000_errors"], b["seed000_errors"]);
+    assert_eq!(
+        b["seed000_errors"]["missed"], 0,
+        "{:#}",
+        b["seed000_errors"]
+    );
+    // the host's own figures: a tick costs at least its steps, the floor at most their sum
+    let h = &b["lockstep"]["host"];
+    let f = |k: &str| h[k].as_f64().unwrap_or(f64::NAN);
+    assert_eq!(
+        h["tasks"].as_array().map(Vec::len),
+        Some(PROCESSES.len()),
+        "{h:#}"
+    );
+    assert!(f("tick_ns") >= f("serial_ns"), "{h:#}");
+    assert!(
+        f("serial_ns") >= f("floor_ns") && f("floor_ns") > 0.0,
+        "{h:#}"
+    );
+    // without the hand-shakes the host is faster (measured 2.0x in a debug build, 3.6x in a
+    // release build on the 2-core VM; asserted as a ratio with a margin for a loaded machine)
+    let speed = |r: &serde_json::Value| r["lockstep"]["speedup"].as_f64().unwrap_or(0.0);
+    assert!(
+        speed(&b) >= 1.2 * speed(&a),
+        "host {:.1}x vs processes {:.1}x real time",
+        speed(&b),
+        speed(&a)
+    );
     let digests: Vec<_> = PROCESSES
         .iter()
         .map(|n| {
@@ -139,6 +165,92 @@ fn stepped_default_deployment_is_lockstep_and_reproducible() {
 }
 
 /// Pids of the live children of `pid` (from /proc).
+/// Each process's digest and sample count in a stepped run (the recorder's left out: its status
+/// carries its writer thread's wall-clock figures).
+fn digests(r: &serde_json::Value) -> Vec<(String, String, u64)> {
+    r["processes"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter(|p| p["name"] != "tandem-record")
+        .map(|p| {
+            let s: tandem_runtime::ProcessSummary = typed(&p["summary"]);
+            let l = s.extra.lockstep.unwrap_or_default();
+            (
+                p["name"].as_str().unwrap_or("").to_owned(),
+                l.digest,
+                l.published,
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn seed001_seed003_and_a_recording_run_the_same_hosted_as_in_processes() {
+    let _heavy = crate::heavy();
+    let dir = std::env::temp_dir().join(unique_name("hosted-rec"));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = |n: &str| {
+        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join(format!("../config/{n}.toml"))
+            .display()
+            .to_string()
+    };
+    let runs: [(String, Vec<String>); 3] = [
+        (cfg("telerehab"), vec![]),
+        (cfg("dual-arm-free-ahpf"), vec![]),
+        (cfg("door-opening-delay"), vec!["--record".into()]),
+    ];
+    for (file, extra) in runs {
+        let mut reports = Vec::new();
+        for (i, how) in [["--clock", "stepped"], ["--single-process", ""]]
+            .iter()
+            .enumerate()
+        {
+            let name = unique_name("hosted");
+            let mut args = vec!["up", file.as_str()];
+            args.extend(how.iter().filter(|a| !a.is_empty()));
+            args.extend(["--duration", "4", "--json", "--name", &name]);
+            let rec = dir.join(format!("{i}.mcap")).display().to_string();
+            if !extra.is_empty() {
+                args.extend(["--record", &rec]);
+            }
+            let out = tandem(&args);
+            let r = json(&out);
+            assert!(
+                out.status.success() && r["ok"] == true,
+                "{file} {how:?}: {r:#}"
+            );
+            reports.push((r, rec));
+        }
+        let (a, b) = (&reports[0].0, &reports[1].0);
+        let (da, db) = (digests(a), digests(b));
+        assert!(da.len() >= 2, "{file}: {da:?}");
+        assert!(
+            da.iter().all(|(_, d, n)| !d.is_empty() && *n >= 4000),
+            "{da:?}"
+        );
+        assert_eq!(da, db, "{file}: the processes and the host differ");
+        assert_eq!(a["outcome"], b["outcome"], "{file}");
+        if !extra.is_empty() {
+            // the recordings hold the same samples: the plant's state, exported, byte for byte
+            let csv = |mcap: &str| {
+                let out = tandem(&["export", mcap, "--channel", "plant/wmm/state"]);
+                assert!(
+                    out.status.success(),
+                    "{}",
+                    String::from_utf8_lossy(&out.stderr)
+                );
+                out.stdout
+            };
+            let (ca, cb) = (csv(&reports[0].1), csv(&reports[1].1));
+            assert!(ca.len() > 100_000, "{} bytes", ca.len());
+            assert!(ca == cb, "the two recordings differ");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 fn children(pid: u32) -> Vec<u32> {
     let mut out = Vec::new();
     let Ok(tasks) = std::fs::read_dir(format!("/proc/{pid}/task")) else {
