@@ -147,6 +147,7 @@ impl<P: Process + 'static> Hosted for HostedProcess<P> {
         let secs = me.clock.now_ns as f64 * 1e-9;
         let outcome = me.run.outcome(me.pacer.overruns);
         let mut s = ProcessSummary::from_loop(&me.name, &outcome, &me.metrics, secs);
+        s.loop_cpu_s = me.cost_total_ns as f64 * 1e-9;
         s.extra.lockstep = Some(LockstepSummary {
             digest: digest::hex(me.digest.digest),
             published: me.digest.samples,

@@ -7,7 +7,7 @@
 //! | `Command` | **1** | 0 | 4 | joint commands: exactly one writer, a second is refused |
 //! | `Stream` | 1 | 0 | 64 | teleop packets and ground truth: every sample matters |
 //! | `Latched` | 1 | 1 | 1 | descriptors |
-//! | `Shared` | 16 | 0 | 64 | status and control (many writers) |
+//! | `Shared` | 32 ([`MAX_NODES`]) | 0 | 64 | status and control (many writers) |
 //!
 //! Safe overflow is on everywhere: a slow subscriber loses the oldest samples, never blocks the
 //! publisher.
@@ -121,7 +121,7 @@ impl Ports {
             .history_size(history)
             .subscriber_max_buffer_size(RECORDER_BUFFER)
             .enable_safe_overflow(true)
-            .max_nodes(16)
+            .max_nodes(MAX_NODES)
             .open_or_create()
             .map_err(|e| err(e, name))
     }
@@ -166,6 +166,10 @@ impl Ports {
     }
 }
 
+/// Nodes per service, and publishers of a shared channel (status, control): every process of
+/// the largest deployment the tests run (one site with 16 device shims) plus the tools beside it.
+pub const MAX_NODES: usize = 32;
+
 /// Subscriber buffer of a recorder, and the service maximum of every channel: 128 samples,
 /// 128 ms at 1 kHz (the publishers' shared-memory pools grow with it, so keep it modest).
 pub const RECORDER_BUFFER: usize = 128;
@@ -177,7 +181,7 @@ const fn qos(kind: ChannelKind) -> (usize, usize, usize) {
         ChannelKind::Command => (1, 0, 4),
         ChannelKind::Stream => (1, 0, 64),
         ChannelKind::Latched => (1, 1, 1),
-        ChannelKind::Shared => (16, 0, 64),
+        ChannelKind::Shared => (MAX_NODES, 0, 64),
     }
 }
 

@@ -148,6 +148,7 @@ pub fn run_on_wall_clock<T: CycleTask>(
     task: &mut T,
 ) -> ProcessSummary {
     let mut clock = WallClock;
+    let cpu0 = crate::clock::thread_cpu_ns();
     let start = clock.now_ns();
     let period = dep.period_ns();
     let mut pacer = Pacer::on_grid(period, start, phase.wall_offset_ns(period));
@@ -162,7 +163,9 @@ pub fn run_on_wall_clock<T: CycleTask>(
         task,
     );
     let secs = clock.now_ns().saturating_sub(start) as f64 * 1e-9;
-    ProcessSummary::from_loop(process, &outcome, &metrics, secs)
+    let mut s = ProcessSummary::from_loop(process, &outcome, &metrics, secs);
+    s.loop_cpu_s = crate::clock::thread_cpu_ns().saturating_sub(cpu0) as f64 * 1e-9;
+    s
 }
 
 /// Runs `task` on the deployment's `clock`: the wall clock ([`run_on_wall_clock`]) or, with
@@ -213,6 +216,7 @@ fn run_on_stepped_clock<T: CycleTask>(
     let mut metrics = LoopMetrics::new();
     let max_cycles = duration_s.map(|d| (d * dep.rate_hz).round() as u64);
     crate::digest::start();
+    let cpu0 = crate::clock::thread_cpu_ns();
     let outcome = run_loop(
         &mut clock,
         &mut pacer,
@@ -225,6 +229,7 @@ fn run_on_stepped_clock<T: CycleTask>(
     clock.finish()?;
     let secs = clock.now_ns() as f64 * 1e-9;
     let mut s = ProcessSummary::from_loop(process, &outcome, &metrics, secs);
+    s.loop_cpu_s = crate::clock::thread_cpu_ns().saturating_sub(cpu0) as f64 * 1e-9;
     let (digest, published) = crate::digest::value();
     s.extra.lockstep = Some(LockstepSummary {
         digest: crate::digest::hex(digest),

@@ -41,6 +41,11 @@ pub struct ProcessSummary<E = NoExtra> {
     #[serde(default)]
     pub loop_latency_ns: PercentilesDe,
     pub duration_s: f64,
+    /// CPU time the loop thread used over the run, s (`CLOCK_THREAD_CPUTIME_ID`: its steps, its
+    /// waits' system calls, its housekeeping); over `cycles` it is the CPU a cycle costs,
+    /// whatever else shares the cores. Hosted: the wall time of the task's cycles.
+    #[serde(default)]
+    pub loop_cpu_s: f64,
     #[serde(default)]
     pub extra: Extra<E>,
 }
@@ -148,6 +153,7 @@ impl ProcessSummary {
             input_age_ns: metrics.input_age().into(),
             loop_latency_ns: metrics.loop_latency().into(),
             duration_s,
+            loop_cpu_s: 0.0,
             extra: Extra::default(),
         }
     }
@@ -170,6 +176,7 @@ impl<E> ProcessSummary<E> {
             input_age_ns: self.input_age_ns,
             loop_latency_ns: self.loop_latency_ns,
             duration_s: self.duration_s,
+            loop_cpu_s: self.loop_cpu_s,
             extra: Extra {
                 lockstep: self.extra.lockstep.clone(),
                 service: self.extra.service.clone(),
@@ -193,6 +200,7 @@ impl<E> ProcessSummary<E> {
             input_age_ns: self.input_age_ns,
             loop_latency_ns: self.loop_latency_ns,
             duration_s: self.duration_s,
+            loop_cpu_s: self.loop_cpu_s,
             extra: Extra {
                 lockstep: self.extra.lockstep,
                 service: self.extra.service,

@@ -39,8 +39,8 @@ use crate::config::{ConfigError, DeploymentConfig, RawDeployment};
 use serde::Deserialize;
 use tandem_ipc::names::is_component_name;
 
-/// Most devices one site serves.
-pub const MAX_SITE_DEVICES: usize = 4;
+/// Most devices one site serves (the scale test runs 16 at one site).
+pub const MAX_SITE_DEVICES: usize = 16;
 /// Most plants one site serves.
 pub const MAX_SITE_PLANTS: usize = 2;
 /// Most links into (or out of) one site.

@@ -2,9 +2,10 @@
 //! coupling instead of the paper's laws, kept for comparison and as the simplest scheme.
 
 use super::teleop_roles::{OperatorRole, RobotRole, OPERATOR, ROBOT};
-use super::{ReportSpec, RoleController, RoleSpec, Scheme, SiteContext};
+use super::{DeviceSlot, ReportSpec, RoleController, RoleSpec, Scheme, SiteContext};
 use crate::controller::joint_pd::{JointPdOperator, JointPdRobot};
 use crate::site::io::{SiteIn, SiteOut};
+use tandem_runtime::topology::MAX_SITE_DEVICES;
 use tandem_runtime::Error;
 
 /// The joint-PD scheme.
@@ -22,7 +23,80 @@ pub const DIRECT: RoleSpec = RoleSpec {
     links_out: &[],
 };
 
-const ROLES: [RoleSpec; 3] = [OPERATOR, ROBOT, DIRECT];
+/// Device slots of the [`HOLD`] role, `hold-1` … `hold-16`.
+const HOLD_SLOTS: [DeviceSlot; MAX_SITE_DEVICES] = {
+    const TASKS: [&str; MAX_SITE_DEVICES] = [
+        "hold-1", "hold-2", "hold-3", "hold-4", "hold-5", "hold-6", "hold-7", "hold-8", "hold-9",
+        "hold-10", "hold-11", "hold-12", "hold-13", "hold-14", "hold-15", "hold-16",
+    ];
+    let mut slots = [DeviceSlot {
+        task: "",
+        dof: 3,
+        task_dim: 3,
+        required: false,
+    }; MAX_SITE_DEVICES];
+    let mut i = 0;
+    while i < MAX_SITE_DEVICES {
+        slots[i].task = TASKS[i];
+        i += 1;
+    }
+    slots
+};
+
+/// A bench of up to [`MAX_SITE_DEVICES`] Phantoms at one site, each held at its posture at
+/// activation by the stand-in's weak joint PD ([`HoldRole`]): no plant, no link. The scale
+/// test runs one site with 1, 4 and 16 of them.
+pub const HOLD: RoleSpec = RoleSpec {
+    name: "hold",
+    about: "a bench of up to 16 Phantoms (tasks hold-1 … hold-16), each held where it starts",
+    devices: &HOLD_SLOTS,
+    plants: &[],
+    links_in: &[],
+    links_out: &[],
+};
+
+const ROLES: [RoleSpec; 4] = [OPERATOR, ROBOT, DIRECT, HOLD];
+
+/// The [`HOLD`] role: τ = −k_p (q − q₀) − k_d q̇ on every joint of every present device, q₀
+/// its posture at activation (so the start is bumpless), the gains the stand-in's device gains
+/// ([`crate::controller::joint_pd::JointPdGains`]).
+#[derive(Debug)]
+pub struct HoldRole {
+    kp: f64,
+    kd: f64,
+    home: [[f64; tandem_ipc::MAX_JOINTS]; MAX_SITE_DEVICES],
+}
+
+impl Default for HoldRole {
+    fn default() -> Self {
+        let g = crate::controller::joint_pd::JointPdGains::default();
+        Self {
+            kp: g.device_kp,
+            kd: g.device_kd,
+            home: [[0.0; tandem_ipc::MAX_JOINTS]; MAX_SITE_DEVICES],
+        }
+    }
+}
+
+impl RoleController for HoldRole {
+    fn activate(&mut self, input: &SiteIn) {
+        for (home, d) in self.home.iter_mut().zip(&input.devices) {
+            home.copy_from_slice(&d.state.q);
+        }
+    }
+    fn step(&mut self, input: &SiteIn, out: &mut SiteOut) {
+        for ((d, home), o) in input.devices.iter().zip(&self.home).zip(&mut out.devices) {
+            if !d.present {
+                continue;
+            }
+            let n = (d.state.count as usize).min(tandem_ipc::MAX_JOINTS);
+            o.mode = tandem_ipc::command_mode::TORQUE;
+            for i in 0..n {
+                o.torque[i] = -self.kp * (d.state.q[i] - home[i]) - self.kd * d.state.qd[i];
+            }
+        }
+    }
+}
 
 /// The [`DIRECT`] role: the operator-side and robot-side controllers of one site, each fed the
 /// other's packet of the previous cycle (one cycle of transport, as over a link with no delay).
@@ -103,6 +177,7 @@ impl Scheme for JointPd {
         Ok(match ctx.role.name {
             "operator" => Box::new(OperatorRole::new(JointPdOperator::default())),
             "direct" => Box::new(DirectRole::new(HOME)),
+            "hold" => Box::new(HoldRole::default()),
             _ => Box::new(RobotRole::new(JointPdRobot::new(HOME))),
         })
     }

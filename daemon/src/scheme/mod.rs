@@ -12,7 +12,7 @@
 //! |---|---|---|---|---|
 //! | [`seed000`] | `operator`, `robot` | `primary` (Phantom, 3), `secondary` (Quanser, 2) | `wmm` at `robot` | `operator`→`robot` [3, 2], `robot`→`operator` [3, 2] |
 //! | [`seed001`] | `operator` ×3, `ve` | `primary` (Phantom, 3) at each `operator` | `virtual-env` at `ve` | `operator`→`ve` \[3\], `ve`→`operator` \[3\], one pair per operator |
-//! | [`joint_pd`] | `operator`, `robot` | `primary`, `secondary` | `wmm` at `robot` | as seed 000 |
+//! | [`joint_pd`] | `operator`, `robot`, `direct`, `hold` | `primary`, `secondary` (`hold`: `hold-1` … `hold-16`, Phantoms) | `wmm` at `robot` and `direct` | as seed 000 (`direct`, `hold`: none) |
 //! | [`seed003`] | `robot` | — | `dual-arm` at `robot` | — |
 
 pub mod joint_pd;

@@ -26,7 +26,7 @@ use tandem_ipc::{
 };
 use tandem_runtime::ports::{drain, publish, ChannelKind, Ports, Pub, Sub};
 use tandem_runtime::status::StatusReporter;
-use tandem_runtime::topology::{MAX_SITE_DEVICES, MAX_SITE_LINKS, MAX_SITE_PLANTS};
+use tandem_runtime::topology::MAX_SITE_LINKS;
 use tandem_runtime::{Cycle, CycleTask, DeploymentConfig, LoopControl, LoopMetrics};
 
 /// Largest torque limit a device may announce, N·m (N for prismatic joints).
@@ -610,5 +610,3 @@ impl CycleTask for Site {
         LoopControl::Continue
     }
 }
-
-const _: () = assert!(MAX_SITE_DEVICES + MAX_SITE_PLANTS <= 8);

@@ -14,6 +14,7 @@ mod flight;
 mod pipeline;
 mod record;
 mod relay;
+mod scale;
 mod scenarios;
 mod security;
 mod seed001;
