@@ -47,7 +47,7 @@ pub const SLICE: Duration = Duration::from_millis(100);
 /// How long a participant waits for a tick before giving up, even with the coordinator alive.
 pub const PARTICIPANT_PATIENCE: Duration = Duration::from_secs(120);
 /// Participants per deployment, at most.
-pub const MAX_PARTICIPANTS: usize = 16;
+pub const MAX_PARTICIPANTS: usize = 32;
 
 /// When a participant runs within a tick (see the module doc).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
