@@ -4,7 +4,7 @@
 //! [`crate::ports::publish`] feeds each sample's bytes to [`record`]; the loop runner turns
 //! recording on when the loop starts ([`start`]), so what a process announces while it opens (with
 //! wall-clock stamps) stays out. FNV-1a over the payload's 64-bit words, in the cycle, without
-//! allocation. tandem's payloads are `#[repr(C)]` without implicit padding (explicit `_reserved`
+//! allocation (four lanes for values of 32 bytes or more, see [`Fnv1a`]). tandem's payloads are `#[repr(C)]` without implicit padding (explicit `_reserved`
 //! fields, pinned by `ipc-types/tests/all/layout.rs`), so their bytes are fully defined.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -15,6 +15,13 @@ pub const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
 pub const FNV_PRIME: u64 = 0x0000_0100_0000_01b3;
 
 /// A running FNV-1a digest over 64-bit words (tail bytes folded in one by one).
+///
+/// A value of 32 bytes or more is folded in four lanes at once (words 0, 4, 8, … in the first
+/// lane, 1, 5, 9, … in the second, and so on), each lane an FNV-1a chain seeded from the
+/// running digest, and the four lane values are then folded into the digest in lane order.
+/// The lanes' multiplies do not wait on each other, so a 640-byte packet costs about a
+/// quarter of one chain's latency. The digest stays a fixed function of the bytes and their
+/// order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Fnv1a(pub u64);
 
@@ -24,16 +31,38 @@ impl Default for Fnv1a {
     }
 }
 
+/// Bytes per four-lane step.
+const LANES_BYTES: usize = 32;
+
+#[inline]
+fn word(b: &[u8]) -> u64 {
+    let mut w = [0u8; 8];
+    w.copy_from_slice(&b[..8]);
+    u64::from_le_bytes(w)
+}
+
 impl Fnv1a {
     /// Folds `bytes` in.
     #[inline]
     pub fn write(&mut self, bytes: &[u8]) {
         let mut h = self.0;
-        let mut words = bytes.chunks_exact(8);
+        let mut rest = bytes;
+        if bytes.len() >= LANES_BYTES {
+            let mut lanes = [h, h ^ 1, h ^ 2, h ^ 3];
+            let mut blocks = bytes.chunks_exact(LANES_BYTES);
+            for b in &mut blocks {
+                for (i, lane) in lanes.iter_mut().enumerate() {
+                    *lane = (*lane ^ word(&b[8 * i..])).wrapping_mul(FNV_PRIME);
+                }
+            }
+            for lane in lanes {
+                h = (h ^ lane).wrapping_mul(FNV_PRIME);
+            }
+            rest = blocks.remainder();
+        }
+        let mut words = rest.chunks_exact(8);
         for w in &mut words {
-            let mut b = [0u8; 8];
-            b.copy_from_slice(w);
-            h = (h ^ u64::from_le_bytes(b)).wrapping_mul(FNV_PRIME);
+            h = (h ^ word(w)).wrapping_mul(FNV_PRIME);
         }
         for &b in words.remainder() {
             h = (h ^ u64::from(b)).wrapping_mul(FNV_PRIME);
@@ -138,6 +167,36 @@ mod tests {
         let mut h = Fnv1a::default();
         h.write(b"a");
         assert_eq!(h.0, 0xaf63_dc4c_8601_ec8c);
+    }
+
+    #[test]
+    fn every_word_of_a_long_value_counts_in_its_place() {
+        let base = [7u64; 21];
+        let mut h0 = Fnv1a::default();
+        h0.write_value(&base);
+        for i in 0..base.len() {
+            let mut v = base;
+            v[i] ^= 1;
+            let mut h = Fnv1a::default();
+            h.write_value(&v);
+            assert_ne!(h, h0, "word {i} left the digest unchanged");
+            // swapping two words (in different lanes or the tail) changes it too
+            let mut w = base;
+            w[i] = 9;
+            w.swap(i, (i + 1) % base.len());
+            let mut a = Fnv1a::default();
+            a.write_value(&w);
+            let mut u = base;
+            u[i] = 9;
+            let mut b = Fnv1a::default();
+            b.write_value(&u);
+            assert_ne!(
+                a,
+                b,
+                "order of words {i}, {} does not count",
+                (i + 1) % base.len()
+            );
+        }
     }
 
     #[test]

@@ -1,6 +1,7 @@
-//! Every scenario of `config/` (seed 000, Sec. VI) run to completion as real processes over
-//! real iceoryx2 shared memory on the stepped clock, recorded (`tandem up --record`, the recorder
-//! runs last in each tick, so nothing is lost), and reported (`tandem report --json`). Asserts
+//! Every scenario of `config/` (seed 000, Sec. VI) run to completion on the stepped clock, its
+//! processes hosted in one (`tandem up --single-process`, over real iceoryx2 shared memory;
+//! `stepped.rs` holds it to the multi-process run digest by digest), recorded (`--record`, the
+//! recorder runs last in each tick, so nothing is lost), and reported (`tandem report --json`). Asserts
 //! what each experiment must show: the Sec. VI-B tracking errors against the desired
 //! trajectories, the door opened without collision in Sec. VI-C/D, every cycle recorded. Counts,
 //! bounds and ratios only; the figures measured are printed for the notes.
@@ -30,8 +31,7 @@ fn run_and_report(name: &str, secs: u32) -> (serde_json::Value, serde_json::Valu
     let out = tandem(&[
         "up",
         &cfg,
-        "--clock",
-        "stepped",
+        "--single-process",
         "--duration",
         &d,
         "--name",

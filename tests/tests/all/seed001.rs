@@ -1,5 +1,6 @@
 //! Seed 001 (tele-rehabilitation, Sharifi et al.) through the whole system: `tandem up` on the
-//! stepped clock starts the virtual-environment plant, three simulated Phantoms with their
+//! stepped clock, hosted in one process (`--single-process`; `stepped.rs` holds it to the
+//! multi-process run digest by digest), runs the virtual-environment plant, three simulated Phantoms with their
 //! operators, four `tandemd` (three operator sites, the VE site) and the relay with six links;
 //! `tandem report --json` measures the acceptance figures from the recording.
 //!
@@ -69,8 +70,7 @@ fn run_and_report(cfg: &Path, tag: &str) -> (serde_json::Value, serde_json::Valu
     let out = tandem(&[
         "up",
         cfg.to_str().unwrap(),
-        "--clock",
-        "stepped",
+        "--single-process",
         "--json",
         "--name",
         &name,

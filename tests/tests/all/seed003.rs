@@ -1,6 +1,7 @@
 //! Seed 003 through the whole system: `config/dual-arm-*.toml` (one robot site, one `dual-arm`
-//! plant, no device, no link) started by `tandem up` on the stepped clock as real processes
-//! over real iceoryx2, recorded, and measured by `tandem report --json`; `tandem check` refuses
+//! plant, no device, no link) run by `tandem up` on the stepped clock, hosted in one process
+//! (`--single-process`, over real iceoryx2; `stepped.rs` holds it to the multi-process run
+//! digest by digest), recorded, and measured by `tandem report --json`; `tandem check` refuses
 //! a non-positive stiffness, an unreachable trajectory and a singular start naming the field;
 //! a torn grasp and a stale F/T sensor put the arms in their safe state, counted, with no
 //! non-finite torque.
@@ -35,8 +36,7 @@ fn record(file: &str, secs: &str, tag: &str) -> (serde_json::Value, String) {
     let out = tandem(&[
         "up",
         file,
-        "--clock",
-        "stepped",
+        "--single-process",
         "--duration",
         secs,
         "--json",
