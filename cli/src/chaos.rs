@@ -43,8 +43,10 @@
 //! **Resume torque ratio** per fault: for each device whose command stream went safe (a
 //! `SAFE_STATE` command, or a silence > [`GAP_NS`]) and resumed, max |τᵢ|/τ_max,i over the first
 //! [`RESUME_COMMANDS`] commands after it (the shims' safe hold is zero torque: the shims' own
-//! `resume_torque_ratio_max`, seen from outside). The plant's hold is not published; its
-//! `resume_torque_ratio_max` comes from its exit summary. Above [`RESUME_TORQUE_BOUND`] a ratio
+//! `resume_torque_ratio_max`, seen from outside). The plant's hold is not published, so a WMM
+//! plant publishes the ratio of its latest resume in its status
+//! ([`tandem_plant::process::STATUS_RESUME_RATIO`]) with its resume count; a change of the count
+//! after the mark attributes that ratio to the fault. Above [`RESUME_TORQUE_BOUND`] a ratio
 //! is a warning of the report, not a failure: a plant restarted in its initial pose while the
 //! robot site's law kept its references resumes with saturated arm torques (seen: 1.35 of the
 //! joint limit against the hold), which `tests/tests/all/faults.rs` does not see because it
@@ -86,6 +88,9 @@ pub const RECOVER_BOUND_S: f64 = 30.0;
 pub const RESUME_TORQUE_BOUND: f64 = 0.25;
 /// Commands after a resume whose torque is judged.
 pub const RESUME_COMMANDS: u32 = 3;
+/// How long the judge keeps watching after a recovery for the resume torques, s: longer than
+/// a status period (100 ms), so the plant's record of its resume arrives.
+pub const RESUME_WAIT_S: f64 = 0.15;
 /// A command stream silent this long went safe (its shim's command timeout is 5 ms), ns.
 pub const GAP_NS: u64 = 20_000_000;
 
@@ -374,6 +379,9 @@ struct Stream {
     cmd_went_safe: bool,
     cmd_resume_left: u32,
     resume_ratio: Option<f64>,
+    /// A plant's: the resume count and the sequence number of its latest status record (any
+    /// time; a restarted plant counts from 0 again, so a change is a resume, not only a rise).
+    status_resumes: Option<(f64, u64)>,
 }
 
 /// A site's status records since the mark: (stamp, law active and not safe, safe, teleop up,
@@ -513,12 +521,34 @@ impl Watch {
             }
         }
         self.non_finite += bad;
-        let sites = &mut self.sites;
+        let (sites, streams) = (&mut self.sites, &mut self.streams);
         drain(&self.status, |s| {
-            if !s.header.is_valid() || s.header.stamp_ns < mark {
+            if !s.header.is_valid() {
                 return;
             }
             let name = read_name(&s.process);
+            // a WMM plant's resumes: the latest one's ratio, attributed to the fault under way
+            if let Some(p) = streams
+                .iter_mut()
+                .find(|x| x.command.is_none() && x.process == name)
+            {
+                let n = s.extra[tandem_plant::process::STATUS_RESUMES];
+                // a new incarnation (its status sequence starts again) counts from 0: its
+                // first record with a resume is one, whatever the count
+                let changed = p
+                    .status_resumes
+                    .is_some_and(|(prev, seq)| prev != n || s.header.seq < seq)
+                    && n > 0.0;
+                p.status_resumes = Some((n, s.header.seq));
+                if changed && s.header.stamp_ns >= mark {
+                    let r = s.extra[tandem_plant::process::STATUS_RESUME_RATIO];
+                    p.resume_ratio = Some(p.resume_ratio.unwrap_or(0.0).max(r));
+                }
+                return;
+            }
+            if s.header.stamp_ns < mark {
+                return;
+            }
             let Some(site) = name.strip_prefix("tandemd-") else {
                 return;
             };
@@ -587,6 +617,7 @@ impl Stream {
             cmd_went_safe: false,
             cmd_resume_left: 0,
             resume_ratio: None,
+            status_resumes: None,
         }
     }
 }
@@ -996,9 +1027,10 @@ fn inject(
         }
         recovered_ns.is_some()
     });
-    // the resume torques: the first commands after each resume (the ramp starts then)
+    // the resume torques: the first commands after each resume (the ramp starts then), and the
+    // plant's status record of its resume (published at 10 Hz)
     if recovered_ns.is_some() {
-        poll_for(w, 0.05, |_| false);
+        poll_for(w, RESUME_WAIT_S, |_| false);
     }
     row.recovered = recovered_ns.is_some();
     row.recovered_ms = recovered_ns.map(|t| ms(restored_ns, t));

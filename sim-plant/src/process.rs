@@ -30,6 +30,13 @@ use tandem_runtime::{Cycle, CycleTask, DeploymentConfig, Error, LoopControl, Loo
 /// WMM input count.
 pub const PLANT_DOF: u32 = 11;
 
+/// Status `extra[]` of the WMM plant: `[0]` door angle (rad), `[1]` collisions, `[2]` |f_ee| (N),
+/// `[3]` ([`STATUS_RESUME_RATIO`]) the resume torque ratio of the latest exit from the safe
+/// state (as [`CommandGate::resume_ratio_max`]), `[4]` ([`STATUS_RESUMES`]) the exits so far.
+pub const STATUS_RESUME_RATIO: usize = 3;
+/// See [`STATUS_RESUME_RATIO`].
+pub const STATUS_RESUMES: usize = 4;
+
 /// Counters reported at exit.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct PlantCounters {
@@ -55,6 +62,10 @@ pub struct CommandGate {
     /// after each exit from the safe state, τ_safe the gravity-compensated hold the plant applied
     /// last (bumpless re-activation keeps it small).
     pub resume_ratio_max: f64,
+    /// The same ratio at the latest resume, and how many resumes there were (the status
+    /// publishes both, so an observer attributes each resume to the fault before it).
+    pub resume_ratio_last: f64,
+    pub resumes: u64,
     /// The safe-state input applied in the last safe cycle (what a resume is measured against).
     pub last_safe: PlantInput,
 }
@@ -77,6 +88,8 @@ impl CommandGate {
             input: PlantInput::default(),
             counters: PlantCounters::default(),
             resume_ratio_max: 0.0,
+            resume_ratio_last: 0.0,
+            resumes: 0,
             last_safe: PlantInput::default(),
         }
     }
@@ -146,6 +159,8 @@ impl CommandGate {
                 }
             }
             self.resume_ratio_max = self.resume_ratio_max.max(r);
+            self.resume_ratio_last = r;
+            self.resumes += 1;
         }
         if in_safe {
             self.counters.cycles_in_safe += 1;
@@ -392,6 +407,8 @@ impl CycleTask for PlantProcess {
         r.extra[0] = self.plant.door.angle;
         r.extra[1] = self.plant.obstacle.collisions as f64;
         r.extra[2] = self.plant.f_ee.norm();
+        r.extra[STATUS_RESUME_RATIO] = self.gate.resume_ratio_last;
+        r.extra[STATUS_RESUMES] = self.gate.resumes as f64;
         self.status.publish(c.now_ns, m, overruns);
         self.descriptor.header.seq += 1;
         self.descriptor.header.stamp_ns = c.now_ns;

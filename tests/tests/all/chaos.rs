@@ -100,6 +100,10 @@ fn sixty_second_chaos_soak_detects_and_recovers_every_fault() {
         if f["safe_expected"] == true {
             assert!(f["safe_ms"].is_number(), "{f:#}\n{}", context());
         }
+        // the plant resumes after its own fault and after its site's: its status says how
+        if ["tandem-plant", "tandemd-remote"].contains(&f["target"].as_str().unwrap_or("")) {
+            assert!(f["resume_torque_ratio"].is_number(), "{f:#}\n{}", context());
+        }
     }
     assert_eq!(r["non_finite_outputs"], 0, "{}", context());
     assert_eq!(r["queue_drops"], 0, "{}", context());
