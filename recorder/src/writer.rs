@@ -166,6 +166,12 @@ pub fn segment_path(path: &Path, index: usize) -> PathBuf {
     path.with_file_name(name)
 }
 
+/// Uncompressed bytes per MCAP chunk. The writer keeps one chunk index (about 0.8 KiB with our
+/// 19 channels) per chunk until the file ends, so the index grows with the file: at the
+/// default 1 MiB a 10-min file of the default deployment has about 3 100 chunks, 2.5 MiB of
+/// index. 4 MiB chunks cut that to a quarter; the chunk's buffer (4 MiB) is allocated once.
+pub const CHUNK_BYTES: u64 = 4 * 1024 * 1024;
+
 fn new_channels(specs: &[ChannelSpec], ids: &[u16]) -> Vec<Channel> {
     specs
         .iter()
@@ -197,6 +203,7 @@ impl Segment {
         let file = File::create(path).map_err(|x| e("create", &x))?;
         let mut writer = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
+            .chunk_size(Some(CHUNK_BYTES))
             .profile("")
             .library("tandem-record")
             .create(BufWriter::new(file))

@@ -91,8 +91,9 @@ impl RoleController for HoldRole {
             }
             let n = (d.state.count as usize).min(tandem_ipc::MAX_JOINTS);
             o.mode = tandem_ipc::command_mode::TORQUE;
-            for i in 0..n {
-                o.torque[i] = -self.kp * (d.state.q[i] - home[i]) - self.kd * d.state.qd[i];
+            let s = &d.state;
+            for (((t, q), qd), h) in o.torque.iter_mut().zip(&s.q).zip(&s.qd).zip(home).take(n) {
+                *t = -self.kp * (q - h) - self.kd * qd;
             }
         }
     }
@@ -185,6 +186,62 @@ impl Scheme for JointPd {
         ReportSpec {
             figures: &[],
             table: "process counters only",
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bench(n: usize, q: f64, qd: f64) -> SiteIn {
+        let mut s = SiteIn::default();
+        for d in s.devices.iter_mut().take(n) {
+            d.present = true;
+            d.fresh = true;
+            d.state.count = 3;
+            d.state.q[..3].fill(q);
+            d.state.qd[..3].fill(qd);
+        }
+        s
+    }
+
+    #[test]
+    fn hold_is_bumpless_then_springs_back_on_every_present_device() {
+        let mut law = HoldRole::default();
+        let g = crate::controller::joint_pd::JointPdGains::default();
+        law.activate(&bench(16, 0.3, 0.0));
+        let mut out = SiteOut::default();
+        // at the activation pose and at rest: no torque
+        law.step(&bench(16, 0.3, 0.0), &mut out);
+        assert!(out
+            .devices
+            .iter()
+            .all(|d| d.torque.iter().all(|t| *t == 0.0)));
+        // displaced by 0.1 rad and moving at 1 rad/s: -k_p·0.1 - k_d·1 on the 3 joints of each
+        law.step(&bench(16, 0.4, 1.0), &mut out);
+        let want = -g.device_kp * 0.1 - g.device_kd * 1.0;
+        for d in &out.devices {
+            assert_eq!(d.mode, tandem_ipc::command_mode::TORQUE);
+            for t in &d.torque[..3] {
+                assert!((t - want).abs() < 1e-12, "{t} vs {want}");
+            }
+            assert!(d.torque[3..].iter().all(|t| *t == 0.0));
+        }
+        // a slot the file does not serve is left alone
+        let mut out = SiteOut::default();
+        law.step(&bench(4, 0.4, 1.0), &mut out);
+        assert!(out.devices[4..]
+            .iter()
+            .all(|d| d.torque.iter().all(|t| *t == 0.0)));
+    }
+
+    #[test]
+    fn the_hold_role_names_sixteen_distinct_tasks() {
+        let tasks: Vec<_> = HOLD.devices.iter().map(|s| s.task).collect();
+        assert_eq!(tasks.len(), MAX_SITE_DEVICES);
+        for (i, t) in tasks.iter().enumerate() {
+            assert_eq!(*t, format!("hold-{}", i + 1));
         }
     }
 }
