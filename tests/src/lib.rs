@@ -13,11 +13,14 @@ pub fn bin_dir() -> PathBuf {
         let exe = std::env::current_exe().expect("test executable path");
         let deps = exe.parent().expect("deps dir");
         let dir = deps.parent().expect("profile dir").to_path_buf();
-        // the process binaries belong to other packages: make sure they are built (once)
+        // the process binaries belong to other packages: make sure they are built (once). With
+        // `--tests` the build resolves features as `cargo test` did, so the binaries that
+        // `cargo test --workspace` just built are fresh and nothing compiles again (without
+        // it, a clean CI rebuilt every binary with the non-test features: 85 s)
         let profile_release = dir.ends_with("release");
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         let mut cmd = Command::new(cargo);
-        cmd.args(["build", "--workspace", "--bins"]);
+        cmd.args(["build", "--workspace", "--bins", "--tests"]);
         if profile_release {
             cmd.arg("--release");
         }
