@@ -840,6 +840,27 @@ pub fn render(r: &UpReport) -> String {
         if let Some(e) = &l.error {
             let _ = writeln!(s, "  {e}");
         }
+        if let Some(h) = &l.host {
+            let _ = writeln!(
+                s,
+                "  one process: tick {:.1} us = {:.2}x the steps' sum ({:.1} us), {:.2}x the 2-core floor ({:.1} us); per task:",
+                h.tick_ns * 1e-3,
+                h.tick_over_serial,
+                h.serial_ns * 1e-3,
+                h.tick_over_floor,
+                h.floor_ns * 1e-3
+            );
+            for t in &h.tasks {
+                let _ = writeln!(
+                    s,
+                    "    {:<22} {:<8} mean {:>6.1} us  p99 {:>6.1} us",
+                    t.name,
+                    t.phase,
+                    t.mean_ns * 1e-3,
+                    t.p99_ns as f64 * 1e-3
+                );
+            }
+        }
     }
     let _ = writeln!(
         s,
