@@ -79,6 +79,9 @@ pub struct RobotIn {
     /// F/T force at the EE, world frame, N.
     pub f_ee: [f64; 3],
     pub plant_fresh: bool,
+    /// The plant's newest state is flagged `SAFE_STATE`: it holds its own safe input (gravity
+    /// compensation and damping), not this site's command.
+    pub plant_safe: bool,
     /// Latest operator packet (delayed by T1) and whether it is within its budget.
     pub operator: TaskPacket,
     pub operator_fresh: bool,

@@ -151,6 +151,7 @@ impl<C: RobotController> RobotRole<C> {
                 v_re: [0.0; 11],
                 f_ee: [0.0; 3],
                 plant_fresh: false,
+                plant_safe: false,
                 operator: tandem_ipc::TaskPacket::zeroed(),
                 operator_fresh: false,
             },
@@ -166,6 +167,7 @@ impl<C: RobotController> RobotRole<C> {
         i.t_s = s.t_s;
         i.dt_s = s.dt_s;
         i.plant_fresh = p.fresh;
+        i.plant_safe = p.state.header.flags & tandem_ipc::flags::SAFE_STATE != 0;
         i.q_re[layout::Q_BASE].copy_from_slice(&p.state.base_pose);
         i.q_re[layout::Q_ARM].copy_from_slice(&p.state.q[layout::STATE_ARM]);
         i.v_re.copy_from_slice(&p.state.qd[..layout::INPUTS]);

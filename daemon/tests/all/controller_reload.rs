@@ -50,6 +50,7 @@ fn robot_input(k: usize) -> RobotIn {
         v_re,
         f_ee: [1.0, 0.0, -0.5],
         plant_fresh: true,
+        plant_safe: false,
         operator: Default::default(),
         operator_fresh: true,
     };

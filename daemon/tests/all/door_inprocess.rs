@@ -73,6 +73,9 @@ struct Outcome {
     /// Largest |τ − τ_hold|/τ_max of the arm on the first cycle after the fault's hold, τ_hold
     /// the plant's safe input at that moment (what the plant measures on a resume).
     resume_ratio: f64,
+    /// Largest change of an arm torque from one cycle to the next, over the second after the
+    /// resume, as a fraction of that joint's limit (a blend that only moved the jump shows here).
+    resume_step_max: f64,
     /// The robot's task origin (EE, MP) just before the fault, at the end, and its largest
     /// step in one cycle after the resume, m.
     origin_before: Option<([f64; 3], [f64; 2])>,
@@ -151,6 +154,7 @@ fn run(file: &str, seconds: f64, trace_s: f64, fault: Option<Fault>) -> Outcome 
     let mut oo = OperatorOut::default();
     let mut ro = RobotOut::default();
     let mut out = Outcome::default();
+    let mut prev_tau = [0.0; 7];
     let n = (seconds / dt).round() as usize;
     let every = (trace_s / dt).round() as usize;
     for k in 0..n {
@@ -172,6 +176,7 @@ fn run(file: &str, seconds: f64, trace_s: f64, fault: Option<Fault>) -> Outcome 
             v_re: [0.0; 11],
             f_ee: [f_meas.x, f_meas.y, f_meas.z],
             plant_fresh: true,
+            plant_safe: false,
             operator: TaskPacket::zeroed(),
             operator_fresh: false,
         };
@@ -192,6 +197,8 @@ fn run(file: &str, seconds: f64, trace_s: f64, fault: Option<Fault>) -> Outcome 
             out.origin_before = Some(origin_of(&rob));
         }
         if resumed {
+            // the plant held its safe state until now, and says so in its state
+            ri.plant_safe = true;
             if fault.is_some_and(|f| f.restart) {
                 rob = Seed000Robot::new(&gains, ctl.robot_options()).expect("robot");
             }
@@ -241,6 +248,17 @@ fn run(file: &str, seconds: f64, trace_s: f64, fault: Option<Fault>) -> Outcome 
         for i in 0..4 {
             input.wheel_speed[i] = ro.wheel_velocity[i].clamp(-20.0, 20.0);
         }
+        if fault.is_some_and(|f| t > f.at_s + f.hold_s && t <= f.at_s + f.hold_s + 1.0) {
+            for ((t, p), m) in input
+                .arm_torque
+                .iter()
+                .zip(prev_tau)
+                .zip(GEN3_EFFORT_LIMITS)
+            {
+                out.resume_step_max = out.resume_step_max.max((t - p).abs() / m);
+            }
+        }
+        prev_tau = input.arm_torque;
         if resumed {
             let hold = safe_input(&plant, dt);
             for ((t, h), m) in input
@@ -385,4 +403,36 @@ fn plant_restarted_in_another_pose_resumes_without_a_torque_jump() {
         r.origin_before,
         "back to the first correspondence: {r:?}"
     );
+}
+
+/// While the operator pushes the door (25 s): a stall of the robot site (1 s, the plant holds
+/// gravity in its safe state), and a plant restarted in its initial pose. Before the resume
+/// blend (`RESUME_BLEND_S`) the first command after each stood 0.70 and 0.88 of a joint's limit
+/// off the plant's hold, because the law's force term (61) asked for the push at once. With the
+/// blend it starts at the hold and rises over 0.5 s: no cycle-to-cycle step above 2 % of a limit,
+/// and after the stall the door still opens.
+#[test]
+fn resuming_mid_push_blends_from_the_plants_hold() {
+    for plant_reset in [false, true] {
+        let f = Fault {
+            at_s: 25.0,
+            hold_s: 1.0,
+            restart: false,
+            plant_reset,
+        };
+        let r = run("door-opening-delay.toml", 50.0, 0.0, Some(f));
+        eprintln!("plant reset {plant_reset}: {r:?}");
+        assert_eq!(r.diverged_at_s, None, "{r:?}");
+        assert!(r.resume_ratio <= 0.05, "plant reset {plant_reset}: {r:?}");
+        assert!(
+            r.resume_step_max <= 0.02,
+            "plant reset {plant_reset}: {r:?}"
+        );
+        if !plant_reset {
+            // (a restarted plant starts over with the door shut and the robot at its start,
+            // which the scripted operators do not repeat)
+            assert!(r.door_max_deg >= r.success_deg, "{r:?}");
+            assert_eq!(r.collisions, 0, "{r:?}");
+        }
+    }
 }

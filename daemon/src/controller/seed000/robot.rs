@@ -149,6 +149,19 @@ impl<const N: usize> TaskPoint<N> {
 /// fifth of ISO/TS 15066's usual 0.25 m/s for collaborative motion; a 0.5 m gap closes in 10 s.
 pub const REINDEX_RETURN_M_S: f64 = 0.05;
 
+/// How long, after a re-activation, the robot's torques blend from what the plant applies at
+/// that moment into the law's, s (the site's ramp time, [`crate::site::RAMP_S`]). A plant in its
+/// safe state holds gravity compensation; the law, re-coupled in the middle of a task, may ask
+/// for much more: while the operator pushes the door, its force term (61) asks for the push
+/// (an in-process stall of 1 s at 25 s gave 0.70 of a joint's limit against the hold, a plant
+/// restart 0.88). Scaling the robot's torque from 0, as the site ramps the devices, would also
+/// drop the gravity compensation, so the blend starts from the plant's own hold instead: the
+/// model's gravity torque (11) when the plant's state is flagged `SAFE_STATE`, else (a stall
+/// too short for the plant's watchdog) the last command this law sent. The wheels' torques into
+/// the admittance blend from 0 (the plant's safe hold stops them). The first activation does
+/// not blend: the task starts at rest, and normal runs stay bit for bit as they were.
+pub const RESUME_BLEND_S: f64 = crate::site::RAMP_S;
+
 /// What drives the two tasks: the operators through the teleop laws, or the trajectories.
 // One per controller and never moved inside a cycle: boxing the large variant buys nothing.
 #[allow(clippy::large_enum_variant)]
@@ -251,6 +264,12 @@ pub struct Seed000Robot {
     /// The law re-activated after the first activation: the next fresh operator packet
     /// re-indexes the origin (see [`REINDEX_RETURN_M_S`]).
     reindex: bool,
+    /// The resume blend's weight of the law's torque, 0 → 1 over [`RESUME_BLEND_S`] (1: off).
+    blend: f64,
+    /// The blend starts from the plant's safe hold (gravity); else from `last_tau`.
+    blend_from_hold: bool,
+    /// The torque this law sent last (τ_re of (10)).
+    last_tau: SVector<f64, 11>,
     t0: f64,
     seq: u64,
     /// Last cycle's diagnostics.
@@ -336,6 +355,9 @@ impl Seed000Robot {
             origin_set: false,
             indexed: false,
             reindex: false,
+            blend: 1.0,
+            blend_from_hold: false,
+            last_tau: SVector::zeros(),
             t0: 0.0,
             seq: 0,
             diag: RobotDiag::default(),
@@ -651,6 +673,30 @@ impl Seed000Robot {
         tau
     }
 
+    /// After a re-activation, τ = τ_from + w (τ_law − τ_from) with w rising to 1 over
+    /// [`RESUME_BLEND_S`] (see there); `τ_from` is the plant's hold, G_re of (11) on the arm and
+    /// 0 on the wheels, or the last command.
+    fn resume_blend(
+        &mut self,
+        dt: f64,
+        q: &SVector<f64, 10>,
+        tau: SVector<f64, 11>,
+    ) -> SVector<f64, 11> {
+        if self.blend >= 1.0 {
+            return tau;
+        }
+        // a stall's first cycle has a dt of the whole stall: the blend advances 10 ms at most
+        self.blend = (self.blend + guard_dt(dt).min(0.01) / RESUME_BLEND_S).min(1.0);
+        let from = if self.blend_from_hold {
+            let mut g = self.wmm.gravity(q).map(finite_or_zero);
+            g.fixed_rows_mut::<4>(0).fill(0.0);
+            g
+        } else {
+            self.last_tau
+        };
+        from + (tau - from) * self.blend
+    }
+
     /// E_re τ_re of (10) with E_re = I: the arm torques straight to the arm, the wheel torques
     /// τ_mp through the admittance (Sec. VI-B) into wheel velocity set-points. Returns τ_mp.
     fn actuate(
@@ -790,6 +836,8 @@ impl RobotController for Seed000Robot {
             self.origin_set = true;
         } else {
             self.reindex = true;
+            self.blend = 0.0;
+            self.blend_from_hold = input.plant_safe;
         }
         let x_ee = self.wmm.ee_position(&q) - self.ee.offset;
         let x_mp = Wmm::mp_position(&q) - self.mp.offset;
@@ -828,6 +876,8 @@ impl RobotController for Seed000Robot {
         let req = self.required_motions(input, &terms, &x_ee, &xd_ee, &f_ee, &x_mp, &xd_mp);
         let vr = self.joint_motion(&terms, &arm, &req);
         let tau = self.adaptive_torque(dt, &q, &v, &k, &terms, &vr, &req.ft_ee);
+        let tau = self.resume_blend(dt, &q, tau);
+        self.last_tau = tau;
         let tau_w = self.actuate(dt, &tau, &v, out);
 
         let fresh = input.operator_fresh;

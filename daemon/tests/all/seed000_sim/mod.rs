@@ -32,6 +32,7 @@ impl WmmPlant {
             v_re: [0.0; 11],
             f_ee: [0.0; 3],
             plant_fresh: true,
+            plant_safe: false,
             operator: tandem_ipc::TaskPacket::zeroed(),
             operator_fresh: false,
         };
