@@ -36,6 +36,7 @@ fn robot_input() -> RobotIn {
         v_re: [0.1; 11],
         f_ee: [1.0, -0.5, 0.2],
         plant_fresh: true,
+        plant_safe: false,
         operator: tandem_ipc::TaskPacket::zeroed(),
         operator_fresh: true,
     };
