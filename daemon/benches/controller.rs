@@ -37,6 +37,7 @@ fn robot_input() -> RobotIn {
         f_ee: [1.0, -0.5, 0.2],
         plant_fresh: true,
         plant_safe: false,
+        plant_seq: 0,
         operator: tandem_ipc::TaskPacket::zeroed(),
         operator_fresh: true,
     };

@@ -82,6 +82,9 @@ pub struct RobotIn {
     /// The plant's newest state is flagged `SAFE_STATE`: it holds its own safe input (gravity
     /// compensation and damping), not this site's command.
     pub plant_safe: bool,
+    /// The sequence number of the plant's newest state: how many cycles it has published (a
+    /// site restarted in the middle of a run finds a plant that ran long before it).
+    pub plant_seq: u64,
     /// Latest operator packet (delayed by T1) and whether it is within its budget.
     pub operator: TaskPacket,
     pub operator_fresh: bool,

@@ -152,6 +152,7 @@ impl<C: RobotController> RobotRole<C> {
                 f_ee: [0.0; 3],
                 plant_fresh: false,
                 plant_safe: false,
+                plant_seq: 0,
                 operator: tandem_ipc::TaskPacket::zeroed(),
                 operator_fresh: false,
             },
@@ -168,6 +169,7 @@ impl<C: RobotController> RobotRole<C> {
         i.dt_s = s.dt_s;
         i.plant_fresh = p.fresh;
         i.plant_safe = p.state.header.flags & tandem_ipc::flags::SAFE_STATE != 0;
+        i.plant_seq = p.state.header.seq;
         i.q_re[layout::Q_BASE].copy_from_slice(&p.state.base_pose);
         i.q_re[layout::Q_ARM].copy_from_slice(&p.state.q[layout::STATE_ARM]);
         i.v_re.copy_from_slice(&p.state.qd[..layout::INPUTS]);

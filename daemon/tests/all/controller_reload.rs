@@ -51,6 +51,7 @@ fn robot_input(k: usize) -> RobotIn {
         f_ee: [1.0, 0.0, -0.5],
         plant_fresh: true,
         plant_safe: false,
+        plant_seq: 0,
         operator: Default::default(),
         operator_fresh: true,
     };

@@ -177,6 +177,7 @@ fn run(file: &str, seconds: f64, trace_s: f64, fault: Option<Fault>) -> Outcome 
             f_ee: [f_meas.x, f_meas.y, f_meas.z],
             plant_fresh: true,
             plant_safe: false,
+            plant_seq: 0,
             operator: TaskPacket::zeroed(),
             operator_fresh: false,
         };
@@ -197,8 +198,14 @@ fn run(file: &str, seconds: f64, trace_s: f64, fault: Option<Fault>) -> Outcome 
             out.origin_before = Some(origin_of(&rob));
         }
         if resumed {
-            // the plant held its safe state until now, and says so in its state
+            // the plant held its safe state until now, and says so in its state; it has
+            // published one state per cycle (a restarted plant starts counting again)
             ri.plant_safe = true;
+            ri.plant_seq = if fault.is_some_and(|f| f.plant_reset) {
+                1
+            } else {
+                k as u64
+            };
             if fault.is_some_and(|f| f.restart) {
                 rob = Seed000Robot::new(&gains, ctl.robot_options()).expect("robot");
             }
@@ -406,31 +413,33 @@ fn plant_restarted_in_another_pose_resumes_without_a_torque_jump() {
 }
 
 /// While the operator pushes the door (25 s): a stall of the robot site (1 s, the plant holds
-/// gravity in its safe state), and a plant restarted in its initial pose. Before the resume
-/// blend (`RESUME_BLEND_S`) the first command after each stood 0.70 and 0.88 of a joint's limit
-/// off the plant's hold, because the law's force term (61) asked for the push at once. With the
+/// gravity in its safe state), a plant restarted in its initial pose, and a robot site
+/// restarted (a new law, first activated on a plant that ran 26 s). Before the resume blend
+/// (`RESUME_BLEND_S`) the first command after the first two stood 0.70 and 0.88 of a joint's
+/// limit off the plant's hold, because the law's force term (61) asked for the push at once. With the
 /// blend it starts at the hold and rises over 0.5 s: no cycle-to-cycle step above 2 % of a limit,
 /// and after the stall the door still opens.
 #[test]
 fn resuming_mid_push_blends_from_the_plants_hold() {
-    for plant_reset in [false, true] {
+    for (restart, plant_reset) in [(false, false), (false, true), (true, false)] {
         let f = Fault {
             at_s: 25.0,
             hold_s: 1.0,
-            restart: false,
+            restart,
             plant_reset,
         };
         let r = run("door-opening-delay.toml", 50.0, 0.0, Some(f));
-        eprintln!("plant reset {plant_reset}: {r:?}");
+        eprintln!("restart {restart}, plant reset {plant_reset}: {r:?}");
         assert_eq!(r.diverged_at_s, None, "{r:?}");
         assert!(r.resume_ratio <= 0.05, "plant reset {plant_reset}: {r:?}");
         assert!(
             r.resume_step_max <= 0.02,
             "plant reset {plant_reset}: {r:?}"
         );
-        if !plant_reset {
+        if !plant_reset && !restart {
             // (a restarted plant starts over with the door shut and the robot at its start,
-            // which the scripted operators do not repeat)
+            // which the scripted operators do not repeat; a restarted site takes the pose it
+            // finds as its new origin, so the scripted push ends short of the success angle)
             assert!(r.door_max_deg >= r.success_deg, "{r:?}");
             assert_eq!(r.collisions, 0, "{r:?}");
         }

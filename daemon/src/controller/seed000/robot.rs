@@ -158,9 +158,15 @@ pub const REINDEX_RETURN_M_S: f64 = 0.05;
 /// drop the gravity compensation, so the blend starts from the plant's own hold instead: the
 /// model's gravity torque (11) when the plant's state is flagged `SAFE_STATE`, else (a stall
 /// too short for the plant's watchdog) the last command this law sent. The wheels' torques into
-/// the admittance blend from 0 (the plant's safe hold stops them). The first activation does
-/// not blend: the task starts at rest, and normal runs stay bit for bit as they were.
+/// the admittance blend from 0 (the plant's safe hold stops them). The first activation of a
+/// normal start does not blend (the task starts at rest, and normal runs stay bit for bit as
+/// they were); that of a restarted site does ([`RESTARTED_SITE_CYCLES`]).
 pub const RESUME_BLEND_S: f64 = crate::site::RAMP_S;
+
+/// A first activation blends too ([`RESUME_BLEND_S`]) when the plant is holding and has already
+/// published more than this many states (5 s at 1 kHz): this site was restarted in the middle of
+/// a run. At a normal start the site activates within the plant's first cycles.
+pub const RESTARTED_SITE_CYCLES: u64 = 5000;
 
 /// What drives the two tasks: the operators through the teleop laws, or the trajectories.
 // One per controller and never moved inside a cycle: boxing the large variant buys nothing.
@@ -834,6 +840,12 @@ impl RobotController for Seed000Robot {
             self.mp.offset = Wmm::mp_position(&q);
             self.t0 = input.t_s;
             self.origin_set = true;
+            // a site restarted in the middle of a run: its plant ran long before this first
+            // activation and holds (at a normal start the plant has run for moments only)
+            if input.plant_safe && input.plant_seq > RESTARTED_SITE_CYCLES {
+                self.blend = 0.0;
+                self.blend_from_hold = true;
+            }
         } else {
             self.reindex = true;
             self.blend = 0.0;

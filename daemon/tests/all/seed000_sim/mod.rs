@@ -33,6 +33,7 @@ impl WmmPlant {
             f_ee: [0.0; 3],
             plant_fresh: true,
             plant_safe: false,
+            plant_seq: 0,
             operator: tandem_ipc::TaskPacket::zeroed(),
             operator_fresh: false,
         };
