@@ -11,7 +11,6 @@ use serde::Serialize;
 use std::sync::atomic::{AtomicBool, Ordering};
 use tandem_runtime::host::{self, Hosted};
 use tandem_runtime::lockstep::{LockstepError, Phase};
-use tandem_runtime::process::Process;
 use tandem_runtime::{DeploymentConfig, Error};
 
 /// Cores the compute floor assumes (this development machine's; the tasks of one phase may
@@ -75,16 +74,17 @@ fn argv(
 }
 
 fn open(bin: &str, argv: &[String]) -> Result<Box<dyn Hosted>, Error> {
+    use tandem_daemon::process::SiteMain;
+    use tandem_recorder::process::RecorderMain;
+    use tandem_relay::process::RelayMain;
+    use tandem_shim::process::ShimMain;
     match bin {
-        "tandem-plant" => {
-            let args = <tandem_plant::process::Args as clap::Parser>::try_parse_from(argv)
-                .map_err(|e| Error::from(format!("tandem-plant: {e}")))?;
-            tandem_plant::process::hosted(args)
-        }
-        "tandem-shim" => host::open_args(argv, tandem_shim::process::ShimMain::load),
-        "tandem-relay" => host::open_args(argv, tandem_relay::process::RelayMain::load),
-        "tandemd" => host::open_args(argv, tandem_daemon::process::SiteMain::load),
-        "tandem-record" => host::open_args(argv, tandem_recorder::process::RecorderMain::load),
+        // the plant's model picks its process kind (as `tandem-plant` does)
+        "tandem-plant" => tandem_plant::process::hosted(host::parse(bin, argv)?),
+        "tandem-shim" => host::open_args::<ShimMain>(argv),
+        "tandem-relay" => host::open_args::<RelayMain>(argv),
+        "tandemd" => host::open_args::<SiteMain>(argv),
+        "tandem-record" => host::open_args::<RecorderMain>(argv),
         other => Err(format!("no hosted process kind {other:?}").into()),
     }
 }

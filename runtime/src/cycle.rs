@@ -183,11 +183,6 @@ impl LoopRun {
         goes_on
     }
 
-    /// Cycles run so far.
-    pub fn cycles(&self) -> u64 {
-        self.index
-    }
-
     /// The run's outcome, `overruns` from its pacer.
     pub fn outcome(&self, overruns: u64) -> LoopOutcome {
         LoopOutcome {

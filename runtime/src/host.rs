@@ -96,14 +96,14 @@ pub fn open<P: Process + 'static>(mut process: P) -> Result<Box<dyn Hosted>, Err
     }))
 }
 
-/// [`open`] from a process's command line (`argv[0]` first), parsed as its binary would.
-pub fn open_args<P: Process + 'static>(
-    argv: &[String],
-    load: impl FnOnce(P::Args) -> Result<P, Error>,
-) -> Result<Box<dyn Hosted>, Error> {
-    let args = <P::Args as clap::Parser>::try_parse_from(argv)
-        .map_err(|e| Error::from(format!("{}: {e}", P::BINARY)))?;
-    open(load(args)?)
+/// A process's command line (`argv[0]` first), parsed as its binary `binary` would.
+pub fn parse<A: clap::Parser>(binary: &str, argv: &[String]) -> Result<A, Error> {
+    A::try_parse_from(argv).map_err(|e| Error::from(format!("{binary}: {e}")))
+}
+
+/// [`open`] of the process `P` loaded from its command line ([`parse`], [`Process::load`]).
+pub fn open_args<P: Process + 'static>(argv: &[String]) -> Result<Box<dyn Hosted>, Error> {
+    open(P::load(parse(P::BINARY, argv)?)?)
 }
 
 impl<P: Process + 'static> Hosted for HostedProcess<P> {
