@@ -47,6 +47,9 @@ pub fn validate_sections(
         tandem_daemon::scheme::check_site(dep, site, &c, &g, dir)?;
     }
     tandem_daemon::scheme::check_schemes(dep, dir)?;
+    for h in &dep.hosts {
+        tandem_link::plan::LinkPlan::of(dep, &h.name, dir)?;
+    }
     for (i, d) in dep.devices.iter().enumerate() {
         if d.driver != "sim" {
             continue;

@@ -50,33 +50,49 @@ pub struct Planned {
 /// first (in a two-site file: `tandemd-remote`, then `tandemd-local`); a site with nothing to
 /// command is not started ([`DeploymentConfig::serves_nothing`]).
 pub fn plan(dep: &DeploymentConfig) -> Vec<Planned> {
+    plan_on(dep, None)
+}
+
+/// [`plan`] for one host of a `[[host]]` file (`tandem up --host NAME`): the plants, devices
+/// and sites it runs, its relay for the links arriving at its sites, and its `tandem-link`
+/// (started before the relay) when a link joins it to another host. `None`: the whole file.
+pub fn plan_on(dep: &DeploymentConfig, host: Option<&str>) -> Vec<Planned> {
     let mut p = Vec::new();
     let one = |name: String, bin, args: &[&str]| Planned {
         name,
         bin,
         args: args.iter().map(|a| a.to_string()).collect(),
     };
-    for pl in &dep.plants {
+    let here = |site: &str| dep.on_host(site, host);
+    let host_args: Vec<&str> = host.map(|h| vec!["--host", h]).unwrap_or_default();
+    for pl in dep.plants.iter().filter(|pl| here(&pl.site)) {
         p.push(one(
             dep.plant_process_name(&pl.name),
             "tandem-plant",
             &["--plant", &pl.name],
         ));
     }
-    for d in &dep.devices {
+    for d in dep.devices.iter().filter(|d| here(&d.site)) {
         p.push(one(
             format!("tandem-shim-{}", d.name),
             "tandem-shim",
             &["--device", &d.name],
         ));
     }
-    if !dep.links.is_empty() {
-        p.push(one("tandem-relay".into(), "tandem-relay", &[]));
+    let crossing = dep
+        .links
+        .iter()
+        .any(|l| dep.crosses_hosts(l) && (here(&l.from) || here(&l.to)));
+    if host.is_some() && crossing {
+        p.push(one("tandem-link".into(), "tandem-link", &host_args));
+    }
+    if dep.links.iter().any(|l| here(&l.to)) {
+        p.push(one("tandem-relay".into(), "tandem-relay", &host_args));
     }
     let mut sites: Vec<_> = dep
         .sites
         .iter()
-        .filter(|s| !dep.serves_nothing(s))
+        .filter(|s| here(&s.name) && !dep.serves_nothing(s))
         .collect();
     sites.sort_by_key(|s| dep.plants_at(&s.name).next().is_none());
     for s in sites {

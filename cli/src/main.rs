@@ -56,6 +56,10 @@ enum Cmd {
         /// faster; for sweeps. The report adds each task's cycle cost and the compute floor.
         #[arg(long)]
         single_process: bool,
+        /// Start only this host's share of a file with [[host]] entries: its sites with their
+        /// devices and plants, its relay, and its tandem-link to the other hosts.
+        #[arg(long, value_name = "NAME")]
+        host: Option<String>,
     },
     /// Ask a running deployment's flight recorder to write its ring to a file now.
     Dump {
@@ -273,6 +277,7 @@ fn run(cli: Cli) -> Result<bool, tandem_runtime::Error> {
             clock,
             flight,
             single_process,
+            host,
         } => {
             let stop = stop_flag()?;
             let clock = match (clock, single_process) {
@@ -290,6 +295,7 @@ fn run(cli: Cli) -> Result<bool, tandem_runtime::Error> {
                 flight,
                 injections: None,
                 single_process,
+                host,
             };
             let report = up::up(&opts, &stop)?;
             if as_json {

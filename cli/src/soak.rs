@@ -466,6 +466,7 @@ pub fn soak(
         flight: None,
         injections,
         single_process: false,
+        host: None,
     };
     let stop_up = Arc::clone(&stop);
     let t0 = Instant::now();

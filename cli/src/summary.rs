@@ -22,6 +22,8 @@ pub enum Summary {
     Relay(tandem_relay::summary::Summary),
     /// `tandem-record`.
     Recorder(tandem_recorder::summary::Summary),
+    /// `tandem-link`.
+    Link(tandem_link::summary::Summary),
 }
 
 /// `$body` with `$s` bound to the summary, whatever its kind.
@@ -33,6 +35,7 @@ macro_rules! each {
             Summary::Shim($s) => $body,
             Summary::Relay($s) => $body,
             Summary::Recorder($s) => $body,
+            Summary::Link($s) => $body,
         }
     };
 }
@@ -47,6 +50,7 @@ impl Summary {
             "tandem-shim" => Self::Shim(ProcessSummary::parse_line(line)?),
             "tandem-relay" => Self::Relay(ProcessSummary::parse_line(line)?),
             "tandem-record" => Self::Recorder(ProcessSummary::parse_line(line)?),
+            "tandem-link" => Self::Link(ProcessSummary::parse_line(line)?),
             _ => return None,
         })
     }
@@ -68,7 +72,7 @@ impl Summary {
             }
             Self::Plant(s) => sum += s.extra.kind.plant.watchdog.liveness,
             Self::Shim(s) => sum += s.extra.kind.watchdog.liveness,
-            Self::Relay(_) | Self::Recorder(_) => {}
+            Self::Relay(_) | Self::Recorder(_) | Self::Link(_) => {}
         }
         sum
     }
@@ -76,6 +80,13 @@ impl Summary {
     pub fn relay(&self) -> Option<&tandem_relay::summary::Summary> {
         match self {
             Self::Relay(s) => Some(s),
+            _ => None,
+        }
+    }
+
+    pub fn link(&self) -> Option<&tandem_link::summary::Summary> {
+        match self {
+            Self::Link(s) => Some(s),
             _ => None,
         }
     }

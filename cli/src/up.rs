@@ -50,6 +50,8 @@ pub struct UpOptions {
     pub injections: Option<Injections>,
     /// Run every process as a task of this one ([`crate::hosted`]; stepped clock only).
     pub single_process: bool,
+    /// Start only this host's share of a `[[host]]` file ([`crate::lockstep::plan_on`]).
+    pub host: Option<String>,
 }
 
 /// What an [`Injector`] asks the supervisor to do to one process.
@@ -435,6 +437,9 @@ pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
                 .into(),
         );
     }
+    if let Some(h) = &opts.host {
+        check_host(&dep, h, opts.single_process)?;
+    }
     let bins = if opts.single_process {
         PathBuf::new()
     } else {
@@ -482,6 +487,7 @@ pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
             stop,
             &rec,
             opts.injections.as_ref(),
+            opts.host.as_deref(),
         )
         .map(|(procs, elapsed, lockstep)| (reports(procs), elapsed, lockstep));
         observer
@@ -533,6 +539,34 @@ pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
     })
 }
 
+/// `--host NAME`: a host of the file, on the wall clock, as separate processes.
+fn check_host(dep: &DeploymentConfig, host: &str, single_process: bool) -> Result<(), String> {
+    if dep.host(host).is_none() {
+        return Err(if dep.hosts.is_empty() {
+            format!("--host {host:?}: the file has no [[host]] entries (every site runs here)")
+        } else {
+            format!(
+                "--host {host:?}: one of {:?}",
+                dep.hosts
+                    .iter()
+                    .map(|h| h.name.as_str())
+                    .collect::<Vec<_>>()
+            )
+        });
+    }
+    if single_process
+        || dep
+            .clock_mode()
+            .is_ok_and(|m| m != tandem_runtime::config::ClockMode::Wall)
+    {
+        return Err(format!(
+            "--host {host:?}: a host's share runs on the wall clock, as separate processes \
+             (the hosts keep no common stepped clock)"
+        ));
+    }
+    Ok(())
+}
+
 /// Each process's report, once its output is read to the end.
 fn reports(mut procs: Vec<Proc>) -> Vec<ProcessReport> {
     procs
@@ -563,6 +597,7 @@ fn run_processes(
     stop: &AtomicBool,
     rec: &RecorderPlan,
     injections: Option<&Injections>,
+    host: Option<&str>,
 ) -> Result<(Vec<Proc>, f64, Option<LockstepReport>), String> {
     let mut stepped = Stepped::open(dep, rec.runs())?;
     let mut procs: Vec<Proc> = Vec::new();
@@ -571,7 +606,7 @@ fn run_processes(
             start_recorder(procs, bins, cfg, rec, &dep.name)?;
             joined(procs, stepped)?;
         }
-        for x in crate::lockstep::plan(dep) {
+        for x in crate::lockstep::plan_on(dep, host) {
             let mut args = vec!["--config", cfg];
             args.extend(x.args.iter().map(String::as_str));
             procs.push(spawn(&bins.join(x.bin), &x.name, &args)?);

@@ -80,6 +80,11 @@
 #define tandem_RECORDER 5
 
 /**
+ * `tandem-link` (the inter-host link endpoint of a host).
+ */
+#define tandem_LINK 6
+
+/**
  * Shims: `SHIM_BASE + device index`.
  */
 #define tandem_SHIM_BASE 16

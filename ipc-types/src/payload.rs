@@ -69,6 +69,8 @@ pub mod source {
     /// `tandem-plant`: kind byte; the instance is the plant's index in the deployment file.
     pub const PLANT: u32 = 0x04;
     pub const RECORDER: u32 = 0x05;
+    /// `tandem-link` (the inter-host link endpoint of a host).
+    pub const LINK: u32 = 0x06;
     /// Shims: `SHIM_BASE + device index`.
     pub const SHIM_BASE: u32 = 0x10;
     pub const CLI: u32 = 0x20;

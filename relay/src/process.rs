@@ -40,6 +40,9 @@ pub struct Args {
     /// Stop after this many seconds (default: run until SIGTERM/SIGINT).
     #[arg(long)]
     duration: Option<f64>,
+    /// Run only the hops arriving at this host's sites (a file with `[[host]]` entries).
+    #[arg(long)]
+    host: Option<String>,
 }
 
 type ControlServer =
@@ -107,6 +110,7 @@ impl Relay {
         let scoped = |e: crate::ConfigError| e.in_link(i, &name).to_string();
         c.validate().map_err(scoped)?;
         self.hops[i].link.reconfigure(&c).map_err(scoped)?;
+        self.hops[i].set_delay(c.delay_ms);
         let msg = format!(
             "{name}: delay {} ms, jitter {:?} ms, loss {:?}",
             c.delay_ms,
@@ -145,9 +149,11 @@ impl Relay {
                 // before (accepted then)
                 for (h, old) in self.hops[..k].iter_mut().zip(&self.cfg.links) {
                     let _ = h.link.reconfigure(&old.cfg);
+                    h.set_delay(old.cfg.delay_ms);
                 }
                 return Err(e.in_link(i, &l.name).to_string());
             }
+            self.hops[k].set_delay(l.cfg.delay_ms);
             next.links.push(l.clone());
         }
         if next.seed != self.cfg.seed {
@@ -206,9 +212,27 @@ impl CycleTask for Relay {
 }
 
 /// The relay's configuration of a deployment file, relative trace paths resolved against the
-/// file's directory.
-fn relay_config(dep: &DeploymentConfig, path: &std::path::Path) -> Result<RelayConfig, Error> {
+/// file's directory; with `host`, only the hops arriving at that host's sites.
+fn relay_config(
+    dep: &DeploymentConfig,
+    path: &std::path::Path,
+    host: Option<&str>,
+) -> Result<RelayConfig, Error> {
     let mut cfg = RelayConfig::from_deployment(dep)?;
+    if let Some(h) = host {
+        if dep.host(h).is_none() {
+            return Err(format!(
+                "--host {h:?}: one of {:?}",
+                dep.hosts
+                    .iter()
+                    .map(|h| h.name.as_str())
+                    .collect::<Vec<_>>()
+            )
+            .into());
+        }
+        cfg.links
+            .retain(|l| dep.link(&l.name).is_some_and(|x| dep.on_host(&x.to, host)));
+    }
     if let Some(dir) = path.parent() {
         cfg.resolve_paths(dir);
     }
@@ -219,6 +243,8 @@ fn relay_config(dep: &DeploymentConfig, path: &std::path::Path) -> Result<RelayC
 pub struct RelayMain {
     setup: Setup,
     cfg: RelayConfig,
+    /// `--host`: the host whose arriving hops this relay runs.
+    host: Option<String>,
 }
 
 impl Process for RelayMain {
@@ -229,7 +255,7 @@ impl Process for RelayMain {
 
     fn load(args: Args) -> Result<Self, Error> {
         let dep = DeploymentConfig::load(&args.config)?;
-        let cfg = relay_config(&dep, &args.config)?;
+        let cfg = relay_config(&dep, &args.config, args.host.as_deref())?;
         Ok(Self {
             setup: Setup {
                 name: "tandem-relay".into(),
@@ -239,6 +265,7 @@ impl Process for RelayMain {
                 phase: Phase::Io,
             },
             cfg,
+            host: args.host,
         })
     }
 
@@ -256,15 +283,24 @@ impl Process for RelayMain {
 
     fn loader(&mut self) -> Option<Loader<RelayConfig>> {
         let initial = self.setup.dep.clone();
+        let host = self.host.clone();
         Some(Box::new(move |p: &std::path::Path| {
-            reload_config(&initial, p).map_err(String::from)
+            reload_config(&initial, p, host.as_deref()).map_err(String::from)
         }))
     }
 
     fn open(&mut self, ports: &Ports) -> Result<Relay, Error> {
         let (dep, cfg) = (&self.setup.dep, &self.cfg);
         let hops = (0..cfg.links.len())
-            .map(|i| Hop::open(ports, cfg, i, dep.rate_hz))
+            .map(|i| {
+                let hop = Hop::open(ports, cfg, i, dep.rate_hz)?;
+                let crosses = dep.link(&hop.name).is_some_and(|l| dep.crosses_hosts(l));
+                Ok::<_, Error>(if crosses {
+                    hop.across_hosts(cfg.links[i].cfg.delay_ms)
+                } else {
+                    hop
+                })
+            })
             .collect::<Result<Vec<_>, _>>()?;
         let mut relay = Relay {
             hops,
@@ -306,10 +342,14 @@ impl Process for RelayMain {
 
 /// Loads and validates the relay's part of a re-read deployment file (name and rate must not
 /// change; the set of links is checked by [`Relay::reload`]).
-fn reload_config(initial: &DeploymentConfig, path: &std::path::Path) -> Result<RelayConfig, Error> {
+fn reload_config(
+    initial: &DeploymentConfig,
+    path: &std::path::Path,
+    host: Option<&str>,
+) -> Result<RelayConfig, Error> {
     let dep = DeploymentConfig::load(path)?;
     if dep.name != initial.name || dep.rate_hz != initial.rate_hz {
         return Err("name, rate_hz: cannot change at runtime (restart)".into());
     }
-    relay_config(&dep, path)
+    relay_config(&dep, path, host)
 }

@@ -38,8 +38,15 @@ where
     /// Delivery minus intended release (the relay's own added latency), ms.
     pub lateness: DelayHistogram,
     pub publish_failures: u64,
-    /// The relay's loop period, ns (bounds how far a sender stamp may move an arrival).
+    /// The relay's loop period, ns.
     pub period_ns: u64,
+    /// How far before this cycle a sender's stamp may place a sample, ns: one period on one
+    /// host; for a link arriving from another host ([`Hop::across_hosts`]) the configured delay,
+    /// so that the delay is a total target from the sender's stamp, the network's share included.
+    pub window_ns: u64,
+    /// The link arrives from another host (its stamps are mapped to this host's clock by
+    /// `tandem-link`).
+    pub across_hosts: bool,
 }
 
 /// Header access the hop needs.
@@ -69,6 +76,7 @@ where
         let tx = n.link(&name, LinkEnd::Tx)?;
         let rx = n.link(&name, LinkEnd::Rx)?;
         let link = cfg.build_link(index, rate_hz)?;
+        let period_ns = (1e9 / rate_hz.max(1.0)) as u64;
         Ok(Self {
             name,
             link,
@@ -77,20 +85,37 @@ where
             measured: DelayHistogram::new(),
             lateness: DelayHistogram::new(),
             publish_failures: 0,
-            period_ns: (1e9 / rate_hz.max(1.0)) as u64,
+            period_ns,
+            window_ns: period_ns,
+            across_hosts: false,
         })
+    }
+
+    /// Marks the hop as arriving from another host: the configured delay becomes a total
+    /// target from the sender's stamp ([`Self::window_ns`]).
+    pub fn across_hosts(mut self, delay_ms: f64) -> Self {
+        self.across_hosts = true;
+        self.set_delay(delay_ms);
+        self
+    }
+
+    /// Takes a new configured delay into the stamp window (a hop across hosts).
+    pub fn set_delay(&mut self, delay_ms: f64) {
+        if self.across_hosts {
+            self.window_ns = ((delay_ms.max(0.0) * 1e6) as u64).max(self.period_ns);
+        }
     }
 
     /// One cycle: take in everything that arrived, release everything due. Returns (received,
     /// delivered). No allocation.
     pub fn step(&mut self, now_ns: u64) -> (u64, u64) {
         let link = &mut self.link;
-        let period = self.period_ns;
+        let window = self.window_ns;
         let received = drain(&self.rx_from_site, |s| {
-            // The delay runs from the moment the site sent the sample (its stamp, same host
-            // clock), not from when the relay picked it up: clamp the stamp to the last period so
-            // a skewed or bogus stamp can shift a release by at most one cycle.
-            let sent = s.stamp_ns().clamp(now_ns.saturating_sub(period), now_ns);
+            // The delay runs from the moment the site sent the sample (its stamp, on this host's
+            // clock), not from when the relay picked it up: clamp the stamp to the window (one
+            // period on one host) so a skewed or bogus stamp can shift a release by at most that.
+            let sent = s.stamp_ns().clamp(now_ns.saturating_sub(window), now_ns);
             let _ = link.push(sent, *s);
         });
         let mut delivered = 0;

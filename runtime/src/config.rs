@@ -131,6 +131,10 @@ pub struct DeploymentConfig {
     pub links: Vec<crate::topology::LinkConfig>,
     /// Owned by `tandem-relay`: settings of every hop (`seed`); the hops are [`Self::links`].
     pub relay: toml::Table,
+    /// The machines the sites run on (`[[host]]`; empty: every site on one host).
+    pub hosts: Vec<crate::topology::HostConfig>,
+    /// Owned by `tandem-link`: the inter-host link's settings (`[network]`: key file, QoS).
+    pub network: toml::Table,
     /// The task the operators/trajectories follow (owned by shims and tandemd).
     pub scenario: toml::Table,
 }
@@ -174,6 +178,11 @@ pub struct RawDeployment {
     /// Owned by `tandem-relay`.
     #[serde(default)]
     pub relay: toml::Table,
+    #[serde(default, rename = "host")]
+    pub hosts: Vec<crate::topology::HostConfig>,
+    /// Owned by `tandem-link`.
+    #[serde(default)]
+    pub network: toml::Table,
     /// The task the operators/trajectories follow (owned by shims and tandemd).
     #[serde(default)]
     pub scenario: toml::Table,

@@ -28,7 +28,15 @@
 //! from = "local"
 //! to = "remote"
 //! delay_ms = 50.0           # every other key is the hop's impairments (see tandem-relay)
+//!
+//! [[host]]                  # optional: the machines the sites run on (`tandem up --host NAME`)
+//! name = "robot-lab"
+//! sites = ["remote"]        # every site on exactly one host; its devices and plants go with it
+//! listen = "udp/192.168.1.20:7447"   # where its tandem-link listens (absent: it only connects)
 //! ```
+//!
+//! With `[[host]]` entries, a link whose two sites are on different hosts is carried by each
+//! host's `tandem-link` (over zenoh) and delayed by the relay of the host it arrives at.
 //!
 //! **Earlier files** (no `[[site]]`) describe seed 000's two sites implicitly and keep working:
 //! [`migrate`] turns them into site `local` (role `operator`) and site `remote` (role `robot`), every device at `local`, the `[plant]` table into plant `wmm`
@@ -92,6 +100,50 @@ pub struct LinkConfig {
     pub to: String,
     /// The hop's impairments (every other key of the entry; validated by `tandem-relay`).
     pub params: toml::Table,
+}
+
+/// One `[[host]]`: a machine running some of the sites (with their devices and plants), its
+/// relay for the links arriving there, and its `tandem-link` for the links to other hosts.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HostConfig {
+    /// `tandem up --host NAME`, `[a-z0-9_-]`.
+    pub name: String,
+    /// The sites this host runs.
+    pub sites: Vec<String>,
+    /// The zenoh locator its `tandem-link` listens on, `udp/<ip>:<port>` or `tcp/<ip>:<port>`;
+    /// absent: it listens nowhere and connects to its peers' `listen`. Nothing listens on an
+    /// address the file does not name.
+    #[serde(default)]
+    pub listen: Option<String>,
+}
+
+/// Transports a host's `listen` may name.
+pub const LINK_PROTOCOLS: [&str; 2] = ["udp", "tcp"];
+
+/// Most hosts one deployment spans.
+pub const MAX_HOSTS: usize = 8;
+
+/// Checks a `listen` locator: `udp/<ip>:<port>` or `tcp/<ip>:<port>` with a literal address.
+pub fn parse_locator(field: &str, v: &str) -> Result<std::net::SocketAddr, ConfigError> {
+    let bad = |why: &str| {
+        ConfigError::new(
+            field,
+            format!("{v:?}"),
+            format!("{why}: `udp/<ip>:<port>` or `tcp/<ip>:<port>` (e.g. \"udp/10.0.0.2:7447\")"),
+        )
+    };
+    let Some((proto, addr)) = v.split_once('/') else {
+        return Err(bad("no protocol"));
+    };
+    if !LINK_PROTOCOLS.contains(&proto) {
+        return Err(bad("protocol not one of udp, tcp"));
+    }
+    let a: std::net::SocketAddr = addr.parse().map_err(|_| bad("not an ip:port"))?;
+    if a.port() == 0 {
+        return Err(bad("port 0"));
+    }
+    Ok(a)
 }
 
 /// The role names the earlier two-site layout migrates to.
@@ -248,6 +300,8 @@ pub fn migrate(raw: RawDeployment) -> Result<DeploymentConfig, ConfigError> {
         plants,
         links,
         relay,
+        hosts: raw.hosts,
+        network: raw.network,
         scenario: raw.scenario,
     })
 }
@@ -352,6 +406,7 @@ pub fn validate(d: &DeploymentConfig) -> Result<(), ConfigError> {
             ));
         }
     }
+    validate_hosts(d)?;
     for (i, s) in d.sites.iter().enumerate() {
         for (what, n, max) in [
             ("devices", d.devices_at(&s.name).count(), MAX_SITE_DEVICES),
@@ -371,7 +426,101 @@ pub fn validate(d: &DeploymentConfig) -> Result<(), ConfigError> {
     Ok(())
 }
 
+/// `[[host]]`: unique names, every site on exactly one host, listen locators well formed, and
+/// for every pair of hosts a link joins, one of them listening.
+fn validate_hosts(d: &DeploymentConfig) -> Result<(), ConfigError> {
+    if d.hosts.is_empty() {
+        return Ok(());
+    }
+    if d.hosts.len() > MAX_HOSTS {
+        return Err(ConfigError::new(
+            "host",
+            format!("{} hosts", d.hosts.len()),
+            format!("at most {MAX_HOSTS}"),
+        ));
+    }
+    let names = site_names(&d.sites);
+    for (i, h) in d.hosts.iter().enumerate() {
+        check_name(format!("host[{i}].name"), &h.name)?;
+        if d.hosts[..i].iter().any(|o| o.name == h.name) {
+            return Err(ConfigError::new(
+                format!("host[{i}].name"),
+                format!("{:?}", h.name),
+                "a name not used by another host",
+            ));
+        }
+        for (k, s) in h.sites.iter().enumerate() {
+            if !names.contains(&s.as_str()) {
+                return Err(ConfigError::new(
+                    format!("host[{i}].sites[{k}]"),
+                    format!("{s:?}"),
+                    format!("one of the sites {names:?}"),
+                ));
+            }
+            if let Some(o) = d.hosts[..i].iter().find(|o| o.sites.contains(s)) {
+                return Err(ConfigError::new(
+                    format!("host[{i}].sites[{k}]"),
+                    format!("{s:?}"),
+                    format!("a site of no other host (host {:?} runs it)", o.name),
+                ));
+            }
+        }
+        if let Some(l) = &h.listen {
+            parse_locator(&format!("host[{i}].listen"), l)?;
+        }
+    }
+    for (i, s) in d.sites.iter().enumerate() {
+        if d.host_of(&s.name).is_none() {
+            return Err(ConfigError::new(
+                format!("site[{i}]"),
+                format!("{:?}", s.name),
+                format!(
+                    "on one of the hosts {:?} (a file with [[host]] entries places every site)",
+                    d.hosts.iter().map(|h| h.name.as_str()).collect::<Vec<_>>()
+                ),
+            ));
+        }
+    }
+    for (i, l) in d.links.iter().enumerate() {
+        let (Some(a), Some(b)) = (d.host_of(&l.from), d.host_of(&l.to)) else {
+            continue;
+        };
+        if a.name != b.name && a.listen.is_none() && b.listen.is_none() {
+            return Err(ConfigError::new(
+                format!("link[{i}]"),
+                format!("{:?} ({} → {})", l.name, a.name, b.name),
+                format!(
+                    "one of hosts {:?} and {:?} listening (its `listen`): the link crosses hosts",
+                    a.name, b.name
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 impl DeploymentConfig {
+    /// The host running a site (`None` without `[[host]]` entries).
+    pub fn host_of(&self, site: &str) -> Option<&HostConfig> {
+        self.hosts
+            .iter()
+            .find(|h| h.sites.iter().any(|s| s == site))
+    }
+    /// The host named `name`.
+    pub fn host(&self, name: &str) -> Option<&HostConfig> {
+        self.hosts.iter().find(|h| h.name == name)
+    }
+    /// Whether a site runs on host `host` (every site does when `host` is `None`).
+    pub fn on_host(&self, site: &str, host: Option<&str>) -> bool {
+        host.is_none_or(|h| self.host_of(site).is_some_and(|x| x.name == h))
+    }
+    /// Whether a link's two sites are on different hosts.
+    pub fn crosses_hosts(&self, l: &LinkConfig) -> bool {
+        match (self.host_of(&l.from), self.host_of(&l.to)) {
+            (Some(a), Some(b)) => a.name != b.name,
+            _ => false,
+        }
+    }
     /// The site named `name`.
     pub fn site(&self, name: &str) -> Option<&SiteConfig> {
         self.sites.iter().find(|s| s.name == name)
@@ -569,5 +718,87 @@ delay_ms = 20.0
         let e =
             DeploymentConfig::from_toml(&LEGACY.replace("task", "site = \"x\"\ntask")).unwrap_err();
         assert_eq!(e.path, "device[0].site", "{e}");
+    }
+
+    const HOSTS: &str = r#"
+[[host]]
+name = "ops"
+sites = ["a"]
+listen = "udp/10.0.0.1:7447"
+[[host]]
+name = "lab"
+sites = ["b"]
+"#;
+
+    #[test]
+    fn hosts_place_every_site() {
+        let d = DeploymentConfig::from_toml(&format!("{V2}{HOSTS}")).unwrap();
+        assert_eq!(d.host_of("a").unwrap().name, "ops");
+        assert_eq!(d.host_of("b").unwrap().name, "lab");
+        assert!(d.crosses_hosts(&d.links[0]));
+        assert!(d.on_host("a", Some("ops")) && !d.on_host("a", Some("lab")));
+        assert!(d.on_host("a", None));
+        // without hosts, nothing crosses
+        let one = DeploymentConfig::from_toml(V2).unwrap();
+        assert!(!one.crosses_hosts(&one.links[0]) && one.host_of("a").is_none());
+    }
+
+    #[test]
+    fn host_errors_name_the_field() {
+        for (from, to, field, says) in [
+            (
+                "sites = [\"b\"]",
+                "sites = [\"c\"]",
+                "host[1].sites[0]",
+                "one of the sites",
+            ),
+            (
+                "sites = [\"b\"]",
+                "sites = [\"a\"]",
+                "host[1].sites[0]",
+                "host \"ops\" runs it",
+            ),
+            (
+                "sites = [\"b\"]",
+                "sites = []",
+                "site[1]",
+                "on one of the hosts",
+            ),
+            (
+                "name = \"lab\"",
+                "name = \"ops\"",
+                "host[1].name",
+                "not used",
+            ),
+            (
+                "udp/10.0.0.1:7447",
+                "quic/10.0.0.1:7447",
+                "host[0].listen",
+                "udp, tcp",
+            ),
+            (
+                "udp/10.0.0.1:7447",
+                "udp/nowhere:7447",
+                "host[0].listen",
+                "ip:port",
+            ),
+            (
+                "udp/10.0.0.1:7447",
+                "udp/10.0.0.1:0",
+                "host[0].listen",
+                "port 0",
+            ),
+            (
+                "listen = \"udp/10.0.0.1:7447\"\n",
+                "",
+                "link[0]",
+                "listening",
+            ),
+        ] {
+            let text = format!("{V2}{}", HOSTS.replacen(from, to, 1));
+            let e = DeploymentConfig::from_toml(&text).unwrap_err();
+            assert_eq!(e.path, field, "{e}");
+            assert!(e.to_string().contains(says), "{e}");
+        }
     }
 }
