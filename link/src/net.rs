@@ -31,6 +31,8 @@ use tandem_ipc::TaskPacket;
 use tandem_runtime::clock::monotonic_ns;
 use zenoh::Wait;
 
+/// How long one session handshake may take before it is tried again, ms.
+pub const OPEN_TIMEOUT_MS: u64 = 500;
 /// Most peers one host's link talks to.
 pub const MAX_PEERS: usize = tandem_runtime::topology::MAX_HOSTS - 1;
 /// Sane exchanges before a peer's offset is trusted.
@@ -246,6 +248,15 @@ pub fn zenoh_config(
         ),
         ("transport/link/tx/lease", lease.to_string()),
         ("transport/link/tx/keep_alive", "4".into()),
+        // a handshake lost to a cut network is retried after this, not after zenoh's 10 s
+        (
+            "transport/unicast/open_timeout",
+            OPEN_TIMEOUT_MS.to_string(),
+        ),
+        (
+            "transport/unicast/accept_timeout",
+            OPEN_TIMEOUT_MS.to_string(),
+        ),
         ("transport/auth/usrpwd/user", q(&plan.host)),
         ("transport/auth/usrpwd/password", q(&plan.key)),
         (

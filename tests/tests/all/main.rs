@@ -7,6 +7,7 @@ mod bad_input;
 #[path = "../../../fuzz/src/bodies.rs"]
 mod bodies;
 mod chaos;
+mod crosshost;
 mod deploy;
 mod door;
 mod faults;
