@@ -683,3 +683,242 @@ impl Sender {
             .collect()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! Real zenoh sessions on loopback, in this process: the data path, the clock, and what the
+    //! link refuses (a wrong key, another deployment, another payload type, a stranger host).
+    use super::*;
+    use crate::frame::{Refusal, PAYLOAD_TYPE};
+    use crate::plan::{Carried, NetworkConfig, Peer};
+    use std::time::{Duration, Instant};
+
+    const KEY: &str = "0123456789abcdef-loopback";
+
+    fn free_udp_port() -> u16 {
+        std::net::UdpSocket::bind("127.0.0.1:0")
+            .and_then(|s| s.local_addr())
+            .map(|a| a.port())
+            .expect("a free port")
+    }
+
+    fn plan(dep: &str, host: &str, listen: Option<String>, peer: Peer, key: &str) -> LinkPlan {
+        let (out, inn) = if host == "a" {
+            ("t1", "t2")
+        } else {
+            ("t2", "t1")
+        };
+        LinkPlan {
+            deployment: dep.into(),
+            host: host.into(),
+            listen,
+            peers: vec![peer],
+            outgoing: vec![Carried {
+                name: out.into(),
+                peer: 0,
+            }],
+            incoming: vec![Carried {
+                name: inn.into(),
+                peer: 0,
+            }],
+            network: NetworkConfig::default(),
+            key: key.into(),
+        }
+    }
+
+    fn wait_for(what: &str, mut ok: impl FnMut() -> bool) {
+        let t = Instant::now();
+        while !ok() {
+            assert!(t.elapsed() < Duration::from_secs(10), "timed out: {what}");
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+
+    /// Sockets of this process that accept from anyone: TCP in LISTEN, UDP not connected; as
+    /// (local address hex, port).
+    fn open_sockets() -> Vec<(String, u16)> {
+        let inodes: Vec<String> = std::fs::read_dir("/proc/self/fd")
+            .map(|rd| {
+                rd.flatten()
+                    .filter_map(|e| std::fs::read_link(e.path()).ok())
+                    .filter_map(|l| {
+                        let s = l.display().to_string();
+                        s.strip_prefix("socket:[")
+                            .and_then(|r| r.strip_suffix(']'))
+                            .map(str::to_owned)
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        let mut v = Vec::new();
+        for f in ["tcp", "tcp6", "udp", "udp6"] {
+            let text = std::fs::read_to_string(format!("/proc/self/net/{f}")).unwrap_or_default();
+            for line in text.lines().skip(1) {
+                let c: Vec<&str> = line.split_whitespace().collect();
+                if c.len() < 10 || !inodes.iter().any(|i| i == c[9]) {
+                    continue;
+                }
+                let (local, remote, state) = (c[1], c[2], c[3]);
+                let accepts = if f.starts_with("tcp") {
+                    state == "0A"
+                } else {
+                    remote.rsplit(':').next() == Some("0000")
+                };
+                if accepts {
+                    let (addr, port) = local.rsplit_once(':').unwrap_or((local, "0"));
+                    v.push((addr.to_owned(), u16::from_str_radix(port, 16).unwrap_or(0)));
+                }
+            }
+        }
+        v
+    }
+
+    fn loopback(hex: &str) -> bool {
+        // 127.0.0.1 little-endian, or ::1 / ::ffff:127.0.0.1
+        hex == "0100007F"
+            || hex == "00000000000000000000000001000000"
+            || hex == "0000000000000000FFFF00000100007F"
+    }
+
+    #[test]
+    fn carries_samples_keeps_the_clock_and_refuses_strangers() {
+        let port = free_udp_port();
+        let at = format!("udp/127.0.0.1:{port}");
+        let a = Net::open(&plan(
+            "dep",
+            "a",
+            Some(at.clone()),
+            Peer {
+                name: "b".into(),
+                connect: None,
+            },
+            KEY,
+        ))
+        .expect("a opens");
+        // nothing accepts connections on a non-loopback address (zenoh's default listener
+        // would be tcp/[::]:0): only the configured loopback locator
+        let open = open_sockets();
+        assert!(open.iter().all(|(h, _)| loopback(h)), "{open:?}");
+        assert!(open.iter().any(|(_, p)| *p == port), "{open:?}");
+        let to_a = || Peer {
+            name: "a".into(),
+            connect: Some(at.clone()),
+        };
+        let b = Net::open(&plan("dep", "b", None, to_a(), KEY)).expect("b opens");
+        wait_for("b up", || b.shared.state(0, monotonic_ns()) == State::Up);
+        wait_for("a up", || a.shared.state(0, monotonic_ns()) == State::Up);
+        // one host's clock: the offset is ~0 within its bound
+        let p = &b.shared.peers[0];
+        let (off, unc) = (
+            p.offset_ns.load(Relaxed),
+            p.uncertainty_ns.load(Relaxed) as i64,
+        );
+        assert!(
+            off.abs() <= unc && unc < 5_000_000,
+            "offset {off} ± {unc} ns"
+        );
+
+        // a sample from a to b: same sequence number, stamp on b's clock
+        let mut packet = tandem_ipc::TaskPacket::zeroed();
+        packet.header = tandem_ipc::Header::valid(42, monotonic_ns(), 7);
+        packet.channels[0].x[0] = f64::NAN;
+        let sent_stamp = packet.header.stamp_ns;
+        let _ = a.shared.to_net.force_push(Outbound { link: 0, packet });
+        if let Some(t) = a.shared.thread() {
+            t.unpark();
+        }
+        let mut got = None;
+        wait_for("the sample at b", || {
+            got = b.shared.from_net.pop();
+            got.is_some()
+        });
+        let got = got.expect("arrived");
+        assert_eq!(got.link, 0);
+        assert_eq!(got.packet.header.seq, 42);
+        assert_eq!(got.packet.header.source_id, 7);
+        assert!(got.packet.channels[0].x[0].is_nan());
+        let mapped = got.packet.header.stamp_ns as i64;
+        assert!(
+            (mapped - sent_stamp as i64).abs() <= unc + 1,
+            "{mapped} vs {sent_stamp}"
+        );
+        assert!(
+            got.net_ns > 0 && got.net_ns < 1_000_000_000,
+            "{}",
+            got.net_ns
+        );
+
+        // a wrong key, as host b or as a stranger: no session, nothing heard
+        let c = Net::open(&plan("dep", "b", None, to_a(), "not-the-key-at-all-0000")).unwrap();
+        let d = Net::open(&plan("dep", "c", None, to_a(), KEY)).unwrap();
+        std::thread::sleep(Duration::from_millis(1500));
+        assert_eq!(c.shared.state(0, monotonic_ns()), State::Connecting);
+        assert_eq!(d.shared.state(0, monotonic_ns()), State::Connecting);
+
+        // the right key but another deployment: a session, and every frame refused, counted
+        let e = Net::open(&plan("other", "b", None, to_a(), KEY)).unwrap();
+        let deployment = Refusal::Deployment {
+            got: crate::frame::Text::EMPTY,
+            ours: crate::frame::Text::EMPTY,
+        }
+        .index();
+        wait_for("another deployment refused", || {
+            a.shared.refused[deployment].load(Relaxed) >= 3
+        });
+        assert_eq!(e.shared.state(0, monotonic_ns()), State::Connecting);
+
+        // the right deployment, another payload type, and a data frame from a stranger host
+        let raw_plan = plan("dep", "b", None, to_a(), KEY);
+        let dict = write_dictionary(&raw_plan).unwrap();
+        let raw = zenoh::open(zenoh_config(&raw_plan, &dict).unwrap())
+            .wait()
+            .unwrap();
+        let _ = std::fs::remove_file(&dict);
+        let put = publisher(&raw, "tandem/link/t2".into()).unwrap();
+        let mut buf = [0u8; MAX_FRAME];
+        let link = LinkName::new("t2").unwrap();
+        let n = Codec::new("dep", "b").unwrap().encode_data(
+            1,
+            monotonic_ns(),
+            &link,
+            &packet,
+            &mut buf,
+        );
+        let at_type = 4 + 2 + 1 + 1 + 48 + 32;
+        assert_eq!(
+            &buf[at_type..at_type + PAYLOAD_TYPE.len()],
+            PAYLOAD_TYPE.as_bytes()
+        );
+        let mut old = buf;
+        old[at_type..at_type + PAYLOAD_TYPE.len()].copy_from_slice(b"tandem.TaskPacket.v1");
+        let stranger = Codec::new("dep", "x").unwrap().encode_data(
+            1,
+            monotonic_ns(),
+            &link,
+            &packet,
+            &mut [0u8; MAX_FRAME],
+        );
+        let mut from_x = [0u8; MAX_FRAME];
+        Codec::new("dep", "x")
+            .unwrap()
+            .encode_data(1, monotonic_ns(), &link, &packet, &mut from_x);
+        let payload_type = Refusal::PayloadType {
+            got: crate::frame::Text::EMPTY,
+        }
+        .index();
+        wait_for("another payload type refused, a stranger counted", || {
+            put.put(old[..n].to_vec()).wait().unwrap();
+            put.put(from_x[..stranger].to_vec()).wait().unwrap();
+            std::thread::sleep(Duration::from_millis(20));
+            a.shared.refused[payload_type].load(Relaxed) >= 1
+                && a.shared.unknown_peer.load(Relaxed) >= 1
+        });
+        drop(put);
+        let _ = raw.close().wait();
+        for n in [e, d, c, b] {
+            n.close();
+        }
+        let figures = a.close();
+        assert!(figures[0].accepted >= 3, "{:?}", figures[0].estimate);
+    }
+}
