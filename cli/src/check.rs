@@ -47,9 +47,6 @@ pub fn validate_sections(
         tandem_daemon::scheme::check_site(dep, site, &c, &g, dir)?;
     }
     tandem_daemon::scheme::check_schemes(dep, dir)?;
-    for h in &dep.hosts {
-        tandem_link::plan::LinkPlan::of(dep, &h.name, dir)?;
-    }
     for (i, d) in dep.devices.iter().enumerate() {
         if d.driver != "sim" {
             continue;
@@ -76,7 +73,13 @@ pub fn check(path: Option<&Path>) -> Result<CheckReport, tandem_runtime::Error> 
         Some(p) => p.parent().map(Path::to_path_buf).unwrap_or_default(),
         None => crate::up::embedded_default_dir()?,
     };
-    let checked = validate_sections(&dep, &dir);
+    let checked = validate_sections(&dep, &dir).and_then(|x| {
+        // every host's link: its [network] table and key (a one-machine run needs neither)
+        for h in &dep.hosts {
+            tandem_link::plan::LinkPlan::of(&dep, &h.name, &dir)?;
+        }
+        Ok(x)
+    });
     if path.is_none() {
         let _ = std::fs::remove_dir_all(&dir);
     }

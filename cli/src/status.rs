@@ -28,9 +28,59 @@ pub struct ProcessStatus {
     pub compute_p99_us: f64,
     pub input_age_p99_ms: f64,
     pub extra: [f64; 8],
+    /// `tandem-link`'s record read out: the link's state and clock (see [`LinkView`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub link: Option<LinkView>,
     /// The sender's stamp of this record, ns.
     #[serde(skip)]
     pub stamp_ns: u64,
+}
+
+/// The inter-host link as `tandem-link` reports it (its first peer; `extra[]` of its record).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LinkView {
+    /// `connecting`, `syncing`, `up` or `lost`.
+    pub state: &'static str,
+    /// Peer clock − this host's clock, ms, and the bound on its error, µs.
+    pub offset_ms: f64,
+    pub uncertainty_us: f64,
+    /// One-way delays of the fastest clock exchange: this host → peer and back, µs.
+    pub delay_out_us: f64,
+    pub delay_back_us: f64,
+    pub sent: u64,
+    pub received: u64,
+    pub refused: u64,
+}
+
+impl LinkView {
+    fn of(x: &[f64; 8]) -> Self {
+        Self {
+            state: tandem_link::net::State::of_code(x[0]).map_or("?", |s| s.name()),
+            offset_ms: x[1],
+            uncertainty_us: x[2],
+            delay_out_us: x[3],
+            delay_back_us: x[4],
+            sent: x[5] as u64,
+            received: x[6] as u64,
+            refused: x[7] as u64,
+        }
+    }
+
+    /// One line: `link up: peer clock +1000000.000 ms ± 51 µs; one-way 82 / 76 µs; …`.
+    pub fn line(&self) -> String {
+        format!(
+            "link {}: peer clock {:+.3} ms ± {:.0} µs; one-way {:.0} µs out, {:.0} µs back; \
+             {} sent, {} received, {} refused",
+            self.state,
+            self.offset_ms,
+            self.uncertainty_us,
+            self.delay_out_us,
+            self.delay_back_us,
+            self.sent,
+            self.received,
+            self.refused
+        )
+    }
 }
 
 fn from_record(s: &Status) -> ProcessStatus {
@@ -51,6 +101,7 @@ fn from_record(s: &Status) -> ProcessStatus {
         compute_p99_us: s.compute_p99_ns as f64 * 1e-3,
         input_age_p99_ms: s.input_age_p99_ns as f64 * 1e-6,
         extra: s.extra,
+        link: (read_name(&s.process) == "tandem-link").then(|| LinkView::of(&s.extra)),
         stamp_ns: s.header.stamp_ns,
     }
 }
@@ -201,6 +252,13 @@ pub fn render_watch(deployment: &str, w: &Watch, now: Instant) -> String {
     if w.seen.is_empty() {
         s.push_str("(no process of this deployment is publishing status)\n");
     }
+    if let Some(l) = w
+        .seen
+        .get("tandem-link")
+        .and_then(|e| e.status.link.as_ref())
+    {
+        let _ = writeln!(s, "\n{}", l.line());
+    }
     if let Some(r) = w.seen.get("tandem-relay") {
         // the relay's status: extra[0..2] measured p50 of links 0 and 1, extra[2..4] queues
         let x = r.status.extra;
@@ -255,5 +313,28 @@ pub fn render(v: &[ProcessStatus]) -> String {
     if v.is_empty() {
         s.push_str("(no process of this deployment is publishing status)\n");
     }
+    for l in v.iter().filter_map(|p| p.link.as_ref()) {
+        let _ = writeln!(s, "\n{}", l.line());
+    }
     s
+}
+
+#[cfg(test)]
+mod link_tests {
+    use super::*;
+
+    #[test]
+    fn the_link_record_reads_out() {
+        let v = LinkView::of(&[2.0, 1.0e6, 51.2, 82.0, 76.0, 1500.0, 1499.0, 3.0]);
+        assert_eq!(v.state, "up");
+        assert_eq!((v.sent, v.received, v.refused), (1500, 1499, 3));
+        let line = v.line();
+        assert!(
+            line.starts_with("link up: peer clock +1000000.000 ms ± 51 µs"),
+            "{line}"
+        );
+        assert!(line.contains("82 µs out, 76 µs back"), "{line}");
+        assert_eq!(LinkView::of(&[3.0; 8]).state, "lost");
+        assert_eq!(LinkView::of(&[9.0; 8]).state, "?");
+    }
 }

@@ -439,6 +439,7 @@ pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
     }
     if let Some(h) = &opts.host {
         check_host(&dep, h, opts.single_process)?;
+        tandem_link::plan::LinkPlan::of(&dep, h, &dir)?;
     }
     let bins = if opts.single_process {
         PathBuf::new()
@@ -952,6 +953,42 @@ pub fn render(r: &UpReport) -> String {
                 s,
                 "link {} ({} → {}): configured {:.1} ms, measured p50 {:.1} ms, p99 {:.1} ms, {} delivered",
                 l.name, l.from, l.to, d.configured_ms, d.measured_p50_ms, d.measured_p99_ms, d.delivered
+            );
+        }
+    }
+    for k in r
+        .processes
+        .iter()
+        .filter_map(|p| Some(&p.summary.as_ref()?.link()?.extra.kind))
+    {
+        for (name, p) in &k.peers {
+            let _ = writeln!(
+                s,
+                "host {} ↔ {name}: {}, peer clock {:+.3} ms ± {:.0} µs ({}); network round trip \
+                 p50 {:.0} µs, one-way p50 {:.0} µs out / {:.0} µs back",
+                k.host,
+                p.state,
+                p.offset_ms,
+                p.uncertainty_us,
+                p.source,
+                p.round_trip.p50_us,
+                p.one_way_out.p50_us,
+                p.one_way_back.p50_us
+            );
+        }
+        for (name, c) in k.links.iter().filter(|(_, c)| c.direction == "in") {
+            let _ = writeln!(
+                s,
+                "link {name} from {}: {} samples, network p50 {:.0} µs, p99 {:.0} µs",
+                c.peer, c.samples, c.network.p50_us, c.network.p99_us
+            );
+        }
+        if k.refused_total() > 0 || k.unsynced > 0 {
+            let _ = writeln!(
+                s,
+                "link refused {} frames, dropped {} before the clock was known",
+                k.refused_total(),
+                k.unsynced
             );
         }
     }

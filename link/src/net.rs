@@ -169,14 +169,14 @@ impl Shared {
 
     fn refuse(&self, r: &Refusal) {
         let n = self.refused[r.index()].fetch_add(1, Relaxed);
-        if n % 1000 == 0 {
+        if n.is_multiple_of(1000) {
             tracing::warn!(kind = r.name(), count = n + 1, "refused a frame: {r}");
         }
     }
 
     fn unknown(&self, what: std::fmt::Arguments) {
         let n = self.unknown_peer.fetch_add(1, Relaxed);
-        if n % 1000 == 0 {
+        if n.is_multiple_of(1000) {
             tracing::warn!(count = n + 1, "refused a frame: {what}");
         }
     }
@@ -334,7 +334,7 @@ impl Net {
         let mut subs = Vec::new();
         // data of every incoming link
         for (i, c) in plan.incoming.iter().enumerate() {
-            let (sh, codec) = (Arc::clone(&shared), codec.clone());
+            let (sh, codec) = (Arc::clone(&shared), codec);
             let (peer, link) = (c.peer, c.name.clone());
             let peer_name = plan.peers[peer].name.clone();
             subs.push(
@@ -385,7 +385,7 @@ impl Net {
         }
         // pings for this host, pongs to this host's pings
         for what in ["ping", "pong"] {
-            let (sh, codec) = (Arc::clone(&shared), codec.clone());
+            let (sh, codec) = (Arc::clone(&shared), codec);
             let peers: Vec<String> = plan.peers.iter().map(|p| p.name.clone()).collect();
             let key = format!("tandem/clock/{}/{what}", plan.host);
             subs.push(

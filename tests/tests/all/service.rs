@@ -352,7 +352,7 @@ fn systemd_units_verify_clean() {
             units.push(name);
         }
     }
-    assert_eq!(units.len(), 5, "{units:?}"); // plant, relay, shim@, tandemd@, target
+    assert_eq!(units.len(), 6, "{units:?}"); // plant, relay, link, shim@, tandemd@, target
     let out = Command::new("systemd-analyze")
         .args(["verify", "--man=no"])
         .args(&units)
