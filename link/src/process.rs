@@ -258,7 +258,9 @@ impl Process for LinkMain {
 
     fn finish(self, mut link: Link, ran: Result<ProcessSummary, Error>) -> Result<(), Error> {
         let now = tandem_runtime::clock::monotonic_ns();
-        let net = link.net.take().expect("open until finish");
+        let Some(net) = link.net.take() else {
+            return Err("the link's network side closed before the end of the run".into());
+        };
         let states: Vec<State> = (0..self.plan.peers.len())
             .map(|i| net.shared.state(i, now))
             .collect();

@@ -147,6 +147,42 @@ impl TwoHosts {
             .expect("start tandem up in a namespace")
     }
 
+    /// `tandem status --json` run inside the namespaces of host `host`'s `tandem up`.
+    fn status(&self, host: &str) -> serde_json::Value {
+        let pattern = format!("up {} --host {host} ", self.config.display());
+        let out = Command::new("pgrep")
+            .args(["-f", "-n", &pattern])
+            .output()
+            .expect("pgrep");
+        let pid = String::from_utf8_lossy(&out.stdout).trim().to_owned();
+        assert!(!pid.is_empty(), "no tandem up for {host}");
+        let name = self.deployment();
+        let out = Command::new("nsenter")
+            .args(["-t", &pid, "-m", "-n", "-T"])
+            .arg(bin_dir().join("tandem"))
+            .args(["status", "--deployment", &name, "--json"])
+            .output()
+            .expect("nsenter tandem status");
+        serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
+            panic!(
+                "status not JSON ({e}): {}{}",
+                String::from_utf8_lossy(&out.stdout),
+                String::from_utf8_lossy(&out.stderr)
+            )
+        })
+    }
+
+    fn deployment(&self) -> String {
+        let text = std::fs::read_to_string(&self.config).unwrap_or_default();
+        let line = text
+            .lines()
+            .find(|l| l.starts_with("name = "))
+            .unwrap_or("");
+        line.trim_start_matches("name = ")
+            .trim_matches('"')
+            .to_owned()
+    }
+
     /// Takes the operators' end of the veth down or up.
     fn link(&self, up: bool) {
         let state = if up { "up" } else { "down" };
@@ -225,6 +261,20 @@ fn door_task_across_two_hosts_measures_the_configured_delays() {
     let secs = 15.0;
     let ops = hosts.up(0, "operators", secs);
     let lab = hosts.up(1, "robot", secs);
+    // `tandem status` on the robot host, in its namespaces, shows the link up and the clock
+    std::thread::sleep(Duration::from_secs(6));
+    let status = hosts.status("robot");
+    let link = status
+        .as_array()
+        .and_then(|v| v.iter().find(|p| p["process"] == "tandem-link"))
+        .map(|p| p["link"].clone())
+        .unwrap_or_else(|| panic!("no tandem-link in the status: {status:#}"));
+    assert_eq!(link["state"], "up", "{link:#}");
+    let off = link["offset_ms"].as_f64().expect("offset");
+    assert!(
+        (off + ROBOT_CLOCK_AHEAD_S as f64 * 1e3).abs() < 1.0,
+        "{link:#}"
+    );
     let (ops, lab) = (report(ops, "operators"), report(lab, "robot"));
     // each relay runs the hop arriving at its host: T1 on the robot's, T2 on the operators'
     for (r, link, t) in [(&lab, "t1", 50.0), (&ops, "t2", 70.0)] {
