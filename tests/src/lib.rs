@@ -25,6 +25,21 @@ pub fn bin_dir() -> PathBuf {
             cmd.arg("--release");
         }
         cmd.current_dir(env!("CARGO_MANIFEST_DIR"));
+        // the variables cargo sets for this test process are no part of the build: a build
+        // script that watches one (ring's `rerun-if-env-changed=CARGO_PKG_NAME`, …) would see
+        // it changed and rebuild its crate and everything above it, this test binary included
+        // (CI of 2026-12-24: ring, rustls, quinn, zenoh and the test binary itself, which broke
+        // the tests that copy their own executable)
+        for (k, _) in std::env::vars_os() {
+            let k = k.to_string_lossy();
+            if ["CARGO_PKG_", "CARGO_MANIFEST_", "CARGO_CRATE_", "CARGO_BIN_"]
+                .iter()
+                .any(|p| k.starts_with(p))
+                || ["CARGO_PRIMARY_PACKAGE", "CARGO_TARGET_TMPDIR", "OUT_DIR"].contains(&&*k)
+            {
+                cmd.env_remove(&*k);
+            }
+        }
         let status = cmd.status().expect("run cargo build");
         assert!(status.success(), "cargo build --workspace --bins failed");
         dir
