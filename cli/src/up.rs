@@ -540,6 +540,42 @@ pub fn up(opts: &UpOptions, stop: &AtomicBool) -> Result<UpReport, String> {
     })
 }
 
+/// What the output conditioning and the safe states did, per process: a site's non-finite and
+/// clamped values and safe commands; a shim's and the plant's rejected and clamped commands and
+/// safe-state entries (the plant: also its arm's joint-limit stops). A diverging gain set shows
+/// here as clamps by the hundred thousand with no non-finite value.
+fn safety_line(r: &UpReport) -> String {
+    let mut parts = Vec::new();
+    for p in &r.processes {
+        let part = match p.summary.as_ref() {
+            Some(Summary::Site(x)) => {
+                let o = x.extra.kind.outputs;
+                format!(
+                    "{} {} non-finite, {} clamped, {} safe",
+                    p.name, o.non_finite, o.clamped, o.sent_safe
+                )
+            }
+            Some(Summary::Shim(x)) => {
+                let c = x.extra.kind.shim.counters;
+                format!(
+                    "{} {} rejected, {} clamped, {} safe entries",
+                    p.name, c.commands_rejected, c.torques_clamped, c.safe_entries
+                )
+            }
+            Some(Summary::Plant(x)) => {
+                let c = &x.extra.kind.plant;
+                format!(
+                    "{} {} rejected, {} clamped, {} safe entries, {} arm limit stops",
+                    p.name, c.commands_rejected, c.commands_clamped, c.safe_entries, c.limit_hits
+                )
+            }
+            _ => continue,
+        };
+        parts.push(part);
+    }
+    parts.join("; ")
+}
+
 /// `--host NAME`: a host of the file, on the wall clock, as separate processes.
 fn check_host(dep: &DeploymentConfig, host: &str, single_process: bool) -> Result<(), String> {
     if dep.host(host).is_none() {
@@ -955,6 +991,10 @@ pub fn render(r: &UpReport) -> String {
                 l.name, l.from, l.to, d.configured_ms, d.measured_p50_ms, d.measured_p99_ms, d.delivered
             );
         }
+    }
+    let safety = safety_line(r);
+    if !safety.is_empty() {
+        let _ = writeln!(s, "safety: {safety}");
     }
     for k in r
         .processes

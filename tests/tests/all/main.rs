@@ -26,6 +26,7 @@ mod service;
 mod soak;
 mod status;
 mod stepped;
+mod table2;
 mod topology;
 mod viz;
 
