@@ -294,6 +294,10 @@ fn door_task_across_two_hosts_measures_the_configured_delays() {
     let ll: LinkSummary = summary(&lab, "tandem-link");
     check_link(&lo, "robot", ahead_ms);
     check_link(&ll, "operators", -ahead_ms);
+    // the link's loop hands samples to and from the network without allocating
+    for s in [&lo, &ll] {
+        assert_eq!(s.cycle_allocations, 0, "{:?}", s.extra.kind.host);
+    }
     for (s, link) in [(&lo, "t2"), (&ll, "t1")] {
         let c = &s.extra.kind.links[link];
         eprintln!(
