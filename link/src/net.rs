@@ -105,7 +105,6 @@ pub struct PeerShared {
     pub delay_out_ns: AtomicU64,
     pub delay_back_ns: AtomicU64,
     pub synced: AtomicBool,
-    pub system_source: AtomicBool,
     /// Local time anything was last heard from the peer (0: never).
     pub last_heard_ns: AtomicU64,
 }
@@ -128,8 +127,6 @@ pub struct Shared {
     /// Frames handed to zenoh, and those it refused.
     pub sent: AtomicU64,
     pub send_errors: AtomicU64,
-    /// Data frames received and queued for the cycle, per incoming link.
-    pub received: Vec<AtomicU64>,
     stop: AtomicBool,
     thread: Mutex<Option<Thread>>,
     /// Lost-after time, ns.
@@ -137,12 +134,6 @@ pub struct Shared {
 }
 
 impl Shared {
-    /// Wakes the network thread (no lock when it is already running: `Thread::unpark` is an
-    /// atomic swap, and a futex wake only when the thread is parked).
-    pub fn wake(&self, t: &Thread) {
-        t.unpark();
-    }
-
     /// The network thread's handle, for [`Self::wake`] (taken once at open).
     pub fn thread(&self) -> Option<Thread> {
         self.thread.lock().ok().and_then(|g| g.clone())
@@ -318,7 +309,6 @@ impl Net {
             from_net_overwritten: AtomicU64::new(0),
             sent: AtomicU64::new(0),
             send_errors: AtomicU64::new(0),
-            received: plan.incoming.iter().map(|_| AtomicU64::new(0)).collect(),
             stop: AtomicBool::new(false),
             thread: Mutex::new(None),
             lost_after_ns: ((3.0 / plan.network.ping_hz * 1e9) as u64).max(250_000_000),
@@ -375,7 +365,6 @@ impl Net {
                                 {
                                     sh.from_net_overwritten.fetch_add(1, Relaxed);
                                 }
-                                sh.received[i].fetch_add(1, Relaxed);
                             }
                         }
                     })
@@ -641,8 +630,6 @@ impl Sender {
         p.uncertainty_ns.store(est.uncertainty_ns, Relaxed);
         p.delay_out_ns.store(est.delay_out_ns, Relaxed);
         p.delay_back_ns.store(est.delay_back_ns, Relaxed);
-        p.system_source
-            .store(est.source == crate::clock::Source::System, Relaxed);
         if pc.filter.accepted() >= SYNC_EXCHANGES && !p.synced.load(Relaxed) {
             tracing::info!(
                 peer,

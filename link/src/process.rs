@@ -90,8 +90,10 @@ impl CycleTask for Link {
             });
         }
         if queued {
+            // no lock: `Thread::unpark` is an atomic swap, and a futex wake only when the
+            // network thread is parked
             if let Some(t) = &self.wake {
-                sh.wake(t);
+                t.unpark();
             }
         }
         while let Some(x) = sh.from_net.pop() {
