@@ -134,7 +134,7 @@ pub struct Shared {
 }
 
 impl Shared {
-    /// The network thread's handle, for [`Self::wake`] (taken once at open).
+    /// The network thread's handle, for waking it (taken once at open).
     pub fn thread(&self) -> Option<Thread> {
         self.thread.lock().ok().and_then(|g| g.clone())
     }
