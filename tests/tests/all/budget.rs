@@ -132,7 +132,7 @@ fn note(name: &str, b: &serde_json::Value) {
 /// flight); without delay it is the one-cycle transport only: under 5 % of the total.
 #[test]
 fn error_budget_sums_to_table_iii_and_sees_the_delay() {
-    let _heavy = crate::heavy();
+    let _busy = crate::busy();
     let delayed = check_identities(
         "door-opening-delay",
         &record_and_report("door-opening-delay"),

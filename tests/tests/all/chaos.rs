@@ -13,7 +13,7 @@ const SEED: &str = "20";
 
 #[test]
 fn sixty_second_chaos_soak_detects_and_recovers_every_fault() {
-    let _heavy = crate::heavy();
+    let _wall = crate::wall();
     let dir = std::env::temp_dir().join(format!("tandem-chaos-it-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let name = unique_name("chaos");

@@ -63,7 +63,7 @@ fn count(counts: &std::collections::BTreeMap<String, u64>, tail: &str) -> u64 {
 
 #[test]
 fn flight_recorder_dumps_on_a_death_and_on_request_but_not_at_the_stop() {
-    let _heavy = crate::heavy();
+    let _wall = crate::wall();
     let mut d = Deployment::new("flight", |t| t);
     let dir: PathBuf = d.dir.join("flight");
     d.start("tandem-record");

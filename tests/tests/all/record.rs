@@ -22,7 +22,7 @@ fn cycle_channel(topic: &str) -> bool {
 
 #[test]
 fn recorded_run_reports_and_exports_every_cycle() {
-    let _heavy = crate::heavy();
+    let _wall = crate::wall();
     let dir = temp_dir("record");
     let file = dir.join("run.mcap");
     let name = unique_name("record");

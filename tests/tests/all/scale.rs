@@ -105,7 +105,7 @@ fn run(n: usize, dir: &std::path::Path) -> Row {
 
 #[test]
 fn one_site_serves_1_4_and_16_devices_at_a_constant_cost_per_device() {
-    let _heavy = crate::heavy();
+    let _alone = crate::alone();
     let dir = std::env::temp_dir().join(unique_name("scale"));
     std::fs::create_dir_all(&dir).unwrap();
     let rows: Vec<Row> = COUNTS.iter().map(|&n| run(n, &dir)).collect();

@@ -78,7 +78,7 @@ fn note(line: String) {
 /// the EE error includes what Table I's gains leave of the plant's joint friction.
 #[test]
 fn redundancy_scenarios_track_and_report() {
-    let _heavy = crate::heavy();
+    let _busy = crate::busy();
     let mut s1_paper_rms_mm = f64::NAN;
     for sc in 1..=3u8 {
         let mut mean_h = [0.0; 2];
@@ -148,7 +148,7 @@ fn redundancy_scenarios_track_and_report() {
 /// the law (no friction term) leave uncompensated.
 #[test]
 fn frictionless_scenario_1_tracks_to_a_fraction_of_a_millimetre() {
-    let _heavy = crate::heavy();
+    let _busy = crate::busy();
     let (_, rep) = run_and_report("redundancy-s1-frictionless", 20);
     let tr = &rep["sections"]["seed000"]["table"]["tracking"];
     let f = |k: &str| tr[k].as_f64().unwrap();
@@ -172,7 +172,7 @@ fn frictionless_scenario_1_tracks_to_a_fraction_of_a_millimetre() {
 /// 3.05 N) with a margin: execution ±10 %, EE max and force RMS +25 %.
 #[test]
 fn door_scenarios_open_the_door_and_report_table_iii() {
-    let _heavy = crate::heavy();
+    let _busy = crate::busy();
     for name in ["door-opening", "door-opening-delay"] {
         let (up, rep) = run_and_report(name, 120);
         let t = &rep["sections"]["seed000"]["table"];

@@ -150,7 +150,7 @@ fn check_acceptance(up: &serde_json::Value, s: &serde_json::Value) {
 
 #[test]
 fn telerehab_meets_its_acceptance_bounds() {
-    let _heavy = crate::heavy();
+    let _busy = crate::busy();
     let dir = std::env::temp_dir().join(unique_name("s1-accept"));
     let cfg = variant("telerehab.toml", &dir, 0.5, |_| {});
     let (up, s) = run_and_report(&cfg, "s1a");
@@ -160,7 +160,7 @@ fn telerehab_meets_its_acceptance_bounds() {
 
 #[test]
 fn telerehab_with_delays_is_stable_and_reaches_every_midpoint() {
-    let _heavy = crate::heavy();
+    let _busy = crate::busy();
     let dir = std::env::temp_dir().join(unique_name("s1-delay"));
     let cfg = variant("telerehab-delay.toml", &dir, 0.5, |_| {});
     let (up, s) = run_and_report(&cfg, "s1d");
@@ -201,7 +201,7 @@ fn check_fails(cfg: &Path, field: &str) {
 
 #[test]
 fn bad_telerehab_files_fail_naming_the_field() {
-    let _heavy = crate::heavy();
+    let _busy = crate::busy();
     let dir = std::env::temp_dir().join(unique_name("s1-bad"));
     // a negative ζ (the scenario's [telerehab.zeta]: edited in the scenario copy)
     let cfg = variant("telerehab.toml", &dir, 1.0, |_| {});

@@ -81,7 +81,7 @@ fn f(v: &serde_json::Value, k: &str) -> f64 {
 
 #[test]
 fn ahpf_curved_meets_the_acceptance_bounds_through_the_system() {
-    let _heavy = crate::heavy();
+    let _busy = crate::busy();
     let (r, s) = run(
         config("dual-arm-curved-ahpf").to_str().unwrap(),
         "20",
@@ -127,7 +127,7 @@ fn ahpf_curved_meets_the_acceptance_bounds_through_the_system() {
 /// internal-force error at least 5× AHPF's (the configs' CHPF; why: `scheme::seed003`).
 #[test]
 fn free_space_ahpf_against_chpf_through_the_system() {
-    let _heavy = crate::heavy();
+    let _busy = crate::busy();
     let (ra, a) = record(
         config("dual-arm-free-ahpf").to_str().unwrap(),
         "20",
@@ -161,7 +161,7 @@ fn free_space_ahpf_against_chpf_through_the_system() {
 /// processes' (a ratio: this machine is noisy, an absolute bound would not mean anything).
 #[test]
 fn curved_wall_clock_allocates_nothing_and_wakes_up_like_seed000() {
-    let _heavy = crate::heavy();
+    let _wall = crate::wall();
     let a = unique_name("s3-wall");
     let b = unique_name("s0-wall");
     let file = config("dual-arm-curved-ahpf").display().to_string();
@@ -194,7 +194,7 @@ fn curved_wall_clock_allocates_nothing_and_wakes_up_like_seed000() {
 
 #[test]
 fn torn_grasp_and_stale_sensor_put_the_arms_in_their_safe_state() {
-    let _heavy = crate::heavy();
+    let _busy = crate::busy();
     let dir = temp_dir("s3-faults");
     for (key, counter) in [("tear_at_s", "grasp_torn"), ("ft_stale_at_s", "ft_stale")] {
         let file = edited(&dir, "dual-arm-flat-ahpf", |t| {
@@ -216,7 +216,7 @@ fn torn_grasp_and_stale_sensor_put_the_arms_in_their_safe_state() {
 
 #[test]
 fn check_refuses_bad_stiffness_unreachable_trajectory_and_singular_start() {
-    let _heavy = crate::heavy();
+    let _busy = crate::busy();
     let dir = temp_dir("s3-check");
     let cases: [(&str, &str, &str); 3] = [
         (

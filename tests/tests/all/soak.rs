@@ -6,7 +6,7 @@ use tandem_tests::{json, tandem, unique_name};
 
 #[test]
 fn sixty_second_soak_with_delay_jitter_loss() {
-    let _heavy = crate::heavy();
+    let _wall = crate::wall();
     let dir = std::env::temp_dir().join(format!("tandem-soak-it-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let name = unique_name("soak");

@@ -66,7 +66,7 @@ fn recorded(r: &serde_json::Value) -> Vec<(String, serde_json::Value)> {
 
 #[test]
 fn stepped_default_deployment_is_lockstep_and_reproducible() {
-    let _heavy = crate::heavy();
+    let _busy = crate::busy();
     // the same scenario under two names: as processes (the reference), then hosted in one
     // process (`--single-process`), which must give the same numbers
     let a = stepped_run("stepped-a", &["--clock", "stepped"]);
@@ -187,7 +187,7 @@ fn digests(r: &serde_json::Value) -> Vec<(String, String, u64)> {
 
 #[test]
 fn seed001_seed003_and_a_recording_run_the_same_hosted_as_in_processes() {
-    let _heavy = crate::heavy();
+    let _busy = crate::busy();
     let dir = std::env::temp_dir().join(unique_name("hosted-rec"));
     std::fs::create_dir_all(&dir).unwrap();
     let cfg = |n: &str| {
@@ -272,7 +272,7 @@ fn cmdline(pid: u32) -> String {
 
 #[test]
 fn a_participant_killed_mid_run_fails_the_stepped_run_by_name() {
-    let _heavy = crate::heavy();
+    let _busy = crate::busy();
     let name = unique_name("stepped-kill");
     let child = Command::new(bin_dir().join("tandem"))
         .args(["up", "--clock", "stepped", "--json", "--name", &name])

@@ -29,7 +29,7 @@ fn table2_deployment(dir: &std::path::Path) -> String {
 
 #[test]
 fn literal_table2_diverges_and_every_output_stays_finite_and_limited() {
-    let _heavy = crate::heavy();
+    let _busy = crate::busy();
     let dir = std::env::temp_dir().join(unique_name("table2"));
     let cfg = table2_deployment(&dir);
 

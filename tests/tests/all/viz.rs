@@ -76,7 +76,7 @@ fn python() -> PathBuf {
 
 #[test]
 fn a_recording_opens_in_an_independent_reader_as_a_moving_robot() {
-    let _heavy = crate::heavy();
+    let _busy = crate::busy();
     let py = python();
     let dir = std::env::temp_dir().join(format!("tandem-viz-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -193,7 +193,7 @@ fn a_recording_opens_in_an_independent_reader_as_a_moving_robot() {
 
 #[test]
 fn urdfs_load_with_urdf_rs_and_match_the_descriptors_and_the_models() {
-    let _heavy = crate::heavy();
+    let _busy = crate::busy();
     let joints = |file: &str| -> Vec<urdf_rs::Joint> {
         urdf_rs::read_file(urdf_path(file))
             .unwrap_or_else(|e| panic!("{file}: {e}"))
