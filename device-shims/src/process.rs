@@ -105,7 +105,7 @@ impl Process for ShimMain {
                 "phantom" => {
                     let info = phantom_info(&dev.name, dep.rate_hz);
                     let d = sim_device(
-                        Phantom::default(),
+                        Phantom::as_built(),
                         info,
                         PHANTOM_GUESS,
                         &dep,

@@ -61,7 +61,10 @@ pub use impedance::{EnvironmentImpedance, HumanImpedance};
 pub use manip::{manipulability, manipulability_gradient, min_singular_value};
 pub use mecanum::MecanumParams;
 pub use pantograph::{Pantograph, PantographParams, PANTOGRAPH_PARAMS};
-pub use phantom::{Phantom, PhantomParams, PHANTOM_PARAMS};
+pub use phantom::{
+    phantom_armature, phantom_drive_friction, Phantom, PhantomParams, PHANTOM_PARAMS,
+    PHANTOM_ROTOR_INERTIA_KG_M2,
+};
 pub use pinv::{
     damped_pinv, inverse_weight, null_projector, pinv, singularity_damping, weighted_pinv,
 };

@@ -4,7 +4,8 @@
 //! gravity are robots.md's closed forms; `C(q, q̇)` comes from `M` by Christoffel symbols.
 //! The dynamics are linear in eight lumped parameters ([`PhantomParams::lumped`]):
 //! `M11 = p1 + p2 cos 2q2 + p3 cos 2q3 + p4 cos q2 sin q3`, `M22 = p5`, `M33 = p6`,
-//! `M23 = −½ p4 sin(q2 − q3)`, `G2 = g p7 cos q2`, `G3 = g p8 sin q3`.
+//! `M23 = −½ p4 sin(q2 − q3)`, `G2 = g p7 cos q2`, `G3 = g p8 sin q3`; the drives' armature
+//! adds to `p1`, `p5` and `p6` (see the drive data below).
 //! The regressor adds viscous (on `v`) and Coulomb (on `sgn q̇`) friction per joint.
 
 use nalgebra::{Cholesky, Matrix3, SMatrix, SVector, Vector3};
@@ -25,6 +26,46 @@ pub const PHANTOM_MOTOR_KT: f64 = 23.4e-3;
 pub const PHANTOM_CAPSTAN_RATIO: [f64; 3] = [13.3, 11.2, 11.2];
 /// Encoder counts per motor revolution.
 pub const PHANTOM_ENCODER_COUNTS: u32 = 1024;
+
+// The drives' own dynamics, from the data sheet of the Phantom's motor, the Maxon RE 25
+// 118743 (12 V, graphite brushes), as the mahilab/Phantom project (Rice University, a
+// reverse-engineered Phantom Premium 1.0/1.5) lists it: rotor inertia 10.3 g·cm², no-load
+// current 26.3 mA, torque constant 23.4 mN·m/A (robots.md's), terminal resistance 2.18 Ω,
+// inductance 0.238 mH, continuous torque 28.6 mN·m, stall torque 129 mN·m.
+//
+// What follows from them, per joint (capstan ratio N):
+// - armature N² J_rotor: 1.82e-4 kg·m² on joint 1 (N = 13.3), 1.29e-4 on joints 2 and 3
+//   (N = 11.2): 5 % of the links' p5 (2.4e-3) and 14 % of p6 (9.3e-4); it is in
+//   [`PhantomParams::armature`] (no body of robots.md's model turns at N q̇, so the links'
+//   parameters do not hold it);
+// - residual friction: the motor's no-load torque k_t I_0 = 0.62 mN·m, N times at the joint
+//   (8.2 / 6.9 / 6.9 mN·m), [`phantom_drive_friction`]; the capstans' own losses are not
+//   published and not added;
+// - the torque loop: the amplifier drives current, whose electrical time constant L/R is
+//   0.11 ms, a ninth of the 1 ms cycle: not modelled (a lag that short is below a substep);
+// - the encoders (1024 lines, 4096 counts a motor turn): 0.12 / 0.14 / 0.14 mrad at the
+//   joints, about 25 µm at the handle, below the errors at stake: not modelled;
+// - torque range: 0.38 / 0.32 / 0.32 N·m continuous at the joints, 1.72 / 1.44 / 1.44 N·m
+//   at stall; the shim's limits (1.0 / 0.8 / 0.8 N·m) lie between them.
+
+/// Rotor inertia of the Maxon RE 25 118743, kg·m² (10.3 g·cm², data sheet).
+pub const PHANTOM_ROTOR_INERTIA_KG_M2: f64 = 10.3e-7;
+/// No-load current of the Maxon RE 25 118743, A (data sheet): its friction torque is k_t I_0.
+pub const PHANTOM_MOTOR_NO_LOAD_CURRENT_A: f64 = 26.3e-3;
+
+/// Reflected rotor inertia of each joint's drive, N² J_rotor, kg·m².
+pub fn phantom_armature() -> [f64; 3] {
+    PHANTOM_CAPSTAN_RATIO.map(|n| n * n * PHANTOM_ROTOR_INERTIA_KG_M2)
+}
+
+/// The drives' residual friction at the joints: the motors' no-load torque k_t I_0 through the
+/// capstans (Coulomb, N·m); no viscous part is published.
+pub fn phantom_drive_friction() -> [Friction; 3] {
+    PHANTOM_CAPSTAN_RATIO.map(|n| Friction {
+        viscous: 0.0,
+        coulomb: n * PHANTOM_MOTOR_KT * PHANTOM_MOTOR_NO_LOAD_CURRENT_A,
+    })
+}
 
 /// Physical parameters (Cavusoglu et al. 2002, robots.md). Inertias `[xx, yy, zz]` in kg·m².
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -60,6 +101,9 @@ pub struct PhantomParams {
     pub i_base_yy: f64,
     /// Gravity magnitude, m/s² (acts along −y).
     pub gravity: f64,
+    /// Reflected rotor inertia of each joint's drive, kg·m² ([`phantom_armature`]): on M's
+    /// diagonal, so in `p1`, `p5` and `p6`.
+    pub armature: [f64; 3],
 }
 
 impl Default for PhantomParams {
@@ -80,6 +124,7 @@ impl Default for PhantomParams {
             i_df: [7.11e-4, 0.629e-4, 6.246e-4],
             i_base_yy: 11.87e-4,
             gravity: STANDARD_GRAVITY,
+            armature: phantom_armature(),
         }
     }
 }
@@ -103,7 +148,8 @@ impl PhantomParams {
             + l2 * l2 * ma
             + l1 * l1 * mc
             + 4.0 * l3 * l3 * mc)
-            / 8.0;
+            / 8.0
+            + self.armature[0];
         let p2 = (4.0 * ibe[1] - 4.0 * ibe[2] + 4.0 * ic[1] - 4.0 * ic[2]
             + l1 * l1 * (4.0 * ma + mc))
             / 8.0;
@@ -113,8 +159,8 @@ impl PhantomParams {
             - 4.0 * l3 * l3 * mc)
             / 8.0;
         let p4 = l1 * (l2 * ma + l3 * mc);
-        let p5 = ibe[0] + ic[0] + l1 * l1 * ma + l1 * l1 * mc / 4.0;
-        let p6 = ia[0] + idf[0] + l2 * l2 * ma / 4.0 + l3 * l3 * mc;
+        let p5 = ibe[0] + ic[0] + l1 * l1 * ma + l1 * l1 * mc / 4.0 + self.armature[1];
+        let p6 = ia[0] + idf[0] + l2 * l2 * ma / 4.0 + l3 * l3 * mc + self.armature[2];
         let p7 = 0.5 * (2.0 * l1 * ma + 2.0 * l5 * mbe + l1 * mc);
         let p8 = 0.5 * (l2 * ma + 2.0 * l3 * mc - 2.0 * l6 * mdf);
         SVector::<f64, PHANTOM_LUMPED>::from_column_slice(&[p1, p2, p3, p4, p5, p6, p7, p8])
@@ -126,7 +172,8 @@ impl PhantomParams {
 pub struct Phantom {
     /// Physical parameters.
     pub params: PhantomParams,
-    /// Joint friction (none measured; defaults to zero).
+    /// Joint friction: zero in the default (nominal) model; the simulated device has its
+    /// drives' residual friction ([`phantom_drive_friction`]).
     pub friction: [Friction; 3],
 }
 
@@ -171,6 +218,15 @@ fn mass_basis(q: &Vector3<f64>) -> ([Matrix3<f64>; 6], [[Matrix3<f64>; 3]; 6]) {
 }
 
 impl Phantom {
+    /// The simulated device: the nominal model with its drives' residual friction
+    /// ([`phantom_drive_friction`]), which the controllers' model does not know.
+    pub fn as_built() -> Self {
+        Self {
+            friction: phantom_drive_friction(),
+            ..Self::default()
+        }
+    }
+
     /// Forward kinematics: handle position, m.
     pub fn position(&self, q: &Vector3<f64>) -> Vector3<f64> {
         let (l1, l2) = (self.params.l1, self.params.l2);

@@ -122,7 +122,7 @@ fn run(file: &str, seconds: f64, trace_s: f64, fault: Option<Fault>) -> Outcome 
     let (i2, d2) = dev("secondary");
     let mut phantom = Device::new(
         sim_device(
-            Phantom::default(),
+            Phantom::as_built(),
             phantom_info(&d1.name, dep.rate_hz),
             PHANTOM_GUESS,
             &dep,

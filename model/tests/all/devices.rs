@@ -178,3 +178,46 @@ fn phantom_home_pose() {
     assert!(p.position(&Vector3::zeros()).norm() < 1e-12);
     let _ = SMatrix::<f64, 3, 3>::identity();
 }
+
+/// The Phantom's drives (Maxon RE 25 118743 data sheet): armature N² J_rotor on M's diagonal,
+/// at every pose, and the residual friction k_t I_0 N, both derived from the sheet's figures.
+#[test]
+fn phantom_drive_armature_and_friction_follow_the_motor_data() {
+    let j_rotor = 10.3e-3 * 1e-4; // 10.3 g·cm²
+    let kt_i0 = 23.4e-3 * 26.3e-3; // N·m/A × A
+    let a = phantom_armature();
+    let f = phantom_drive_friction();
+    for (i, n) in [13.3, 11.2, 11.2].into_iter().enumerate() {
+        assert!(
+            (a[i] - n * n * j_rotor).abs() < 1e-15,
+            "armature {i}: {}",
+            a[i]
+        );
+        assert!((f[i].coulomb - n * kt_i0).abs() < 1e-15, "friction {i}");
+        assert_eq!(f[i].viscous, 0.0);
+    }
+    assert!((a[0] - 1.822e-4).abs() < 1e-7 && (a[1] - 1.292e-4).abs() < 1e-7);
+    assert!((f[0].coulomb - 8.19e-3).abs() < 1e-5 && (f[1].coulomb - 6.89e-3).abs() < 1e-5);
+    let bare = Phantom {
+        params: PhantomParams {
+            armature: [0.0; 3],
+            ..PhantomParams::default()
+        },
+        ..Phantom::default()
+    };
+    let built = Phantom::as_built();
+    assert_eq!(built.friction, f);
+    for q in [
+        Vector3::new(0.0, 0.0, 0.0),
+        Vector3::new(0.4, 0.9, -0.3),
+        Vector3::new(-0.8, 0.2, 0.7),
+    ] {
+        let d = built.mass_matrix(&q) - bare.mass_matrix(&q);
+        assert!(
+            (d - Matrix3::from_diagonal(&Vector3::from(a))).norm() < 1e-15,
+            "{d}"
+        );
+        // the rotors add inertia, not gravity
+        assert_eq!(built.gravity_torque(&q), bare.gravity_torque(&q));
+    }
+}

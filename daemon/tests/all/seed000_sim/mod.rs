@@ -122,7 +122,7 @@ pub struct PhantomPlant {
 impl PhantomPlant {
     pub fn new(q: Vector3<f64>) -> Self {
         Self {
-            dev: Phantom::default(),
+            dev: Phantom::as_built(),
             q,
             qd: Vector3::zeros(),
             f_h: Vector3::zeros(),
