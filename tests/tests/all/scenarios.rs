@@ -203,7 +203,7 @@ fn door_scenarios_open_the_door_and_report_table_iii() {
         let s = &t["secondary"];
         let exec = t["execution_time_s"].as_f64().unwrap_or(f64::NAN);
         // from the first operator's first move (operator 2's sidestep, 11.7 s) to 95 % of the
-        // door's angle: measured 63.0 s (63.2 with delay), ±10 %. The paper's three runs took
+        // door's angle: measured 63.4 s (63.6 with delay), ±10 %. The paper's three runs took
         // 74.4–83.7 s (mean 78.7); the operators' timeline follows its Figs. 8–10, which open the
         // door sooner than that mean: 20 % faster, in the note
         assert!(
